@@ -28,13 +28,42 @@ Element matrices are scattered into a block (3x3) sparsity pattern computed once
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
 
 FORMULATIONS = ("mixed", "full")
-_CHUNK = 4096
+_CHUNK = 1024   # elements per batch: 1024 beat 4096 by 10-20% (cache), 32x32x16 block
+
+
+def kernel_threads() -> int:
+    """Threads of the element kernels: ``SHOEFEM_THREADS`` or the usable cores.
+
+    NumPy's batched matmul and einsum release the GIL, so chunks of elements run in
+    parallel threads: the 32 x 32 x 16 block's tangent took 0.41 s on one thread and
+    0.20 s on two (2-core machine, idle).
+    """
+    value = os.environ.get("SHOEFEM_THREADS")
+    if value is not None:
+        if not value.isdigit() or int(value) < 1:
+            raise ValueError(f"SHOEFEM_THREADS must be a whole number >= 1, got {value!r}")
+        return int(value)
+    return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
+
+
+_POOL: dict[int, ThreadPoolExecutor] = {}
+
+
+def _map_chunks(function, chunks):
+    threads = min(kernel_threads(), len(chunks))
+    if threads == 1:
+        return [function(chunk) for chunk in chunks]
+    if threads not in _POOL:
+        _POOL[threads] = ThreadPoolExecutor(threads, thread_name_prefix="shoefem-kernel")
+    return list(_POOL[threads].map(function, chunks))
 
 
 class InvertedElementError(ArithmeticError):
@@ -221,16 +250,18 @@ def von_mises(sigma: np.ndarray) -> np.ndarray:
 
 def assemble_body(geometry: HexGeometry, u_nodes: np.ndarray, *, mu: float, kappa: float,
                   formulation: str, tangent: bool, chunk: int = _CHUNK):
-    """Nodal internal forces (N, 3) and element matrices (E, 24, 24) or None, in chunks."""
+    """Nodal internal forces (N, 3) and element matrices (E, 24, 24) or None, computed in
+    chunks of ``chunk`` elements on :func:`kernel_threads` threads."""
     n = geometry.n_elements
     residual = np.empty((n, 24))
     matrices = np.empty((n, 24, 24)) if tangent else None
-    for start in range(0, n, chunk):
-        part = slice(start, min(start + chunk, n))
-        r, _ = neo_hookean_element(geometry, u_nodes, mu=mu, kappa=kappa, formulation=formulation,
-                                   tangent=tangent, elements=part,
-                                   out=matrices[part] if tangent else None)
-        residual[part] = r
+
+    def run(part):
+        residual[part] = neo_hookean_element(geometry, u_nodes, mu=mu, kappa=kappa, formulation=formulation,
+                                             tangent=tangent, elements=part,
+                                             out=matrices[part] if tangent else None)[0]
+
+    _map_chunks(run, [slice(start, min(start + chunk, n)) for start in range(0, n, chunk)])
     return scatter_vector(geometry, residual, u_nodes.shape[0]), matrices
 
 

@@ -2,8 +2,10 @@
 
 Three back ends behind one interface, ``solver.solve(matrix, rhs) -> x``:
 
-* ``pardiso``: MKL PARDISO through pypardiso, symmetric indefinite factorisation (the
-  tangent is symmetric; only its upper triangle is passed), the fastest direct solver here.
+* ``pardiso``: MKL PARDISO through pypardiso, Cholesky of the symmetric tangent (only its
+  upper triangle is passed; LDL^T once a tangent is indefinite), the fastest direct solver here;
+  its unsymmetric LU for the frictional contact tangent (``symmetric=False``). The
+  symbolic analysis is kept while the sparsity pattern does not change.
 * ``scipy``: SuperLU from SciPy, always available, the fallback.
 * ``amg-cg``: conjugate gradients preconditioned by pyamg smoothed aggregation built with
   the six rigid-body modes of every node set as near-null space. The hierarchy is kept and
@@ -70,27 +72,131 @@ def _has_pardiso() -> bool:
     return True
 
 
-class PardisoSolver:
-    """pypardiso (MKL PARDISO), symmetric indefinite mode (mtype = -2)."""
+class _Pardiso:
+    """One MKL PARDISO instance (through pypardiso's ctypes binding) that keeps its
+    symbolic analysis while the sparsity pattern stays the same.
 
-    name = "pardiso"
+    pypardiso's own ``solve``/``factorize`` redo the analysis (METIS reordering, a quarter
+    of a factorisation of the 32 x 32 x 16 block's tangent) and re-convert, copy and hash
+    the matrix at every call. Here a new pattern is analysed once (phase 11): the 1-based
+    ``int32`` index arrays of the factorised part (the upper triangle of a symmetric
+    matrix) and the positions of its entries in the full CSR data are kept, and every
+    later matrix with the same pattern costs one gather and a numerical factorisation
+    (phase 22).
 
-    def __init__(self):
+    ``symmetric=True`` tries Cholesky (mtype 2) first and falls back for good to the
+    symmetric indefinite factorisation (mtype -2) at the first non-positive pivot (a
+    tangent that is not positive definite); ``symmetric=False`` is the real unsymmetric
+    LU (mtype 11).
+    """
+
+    def __init__(self, *, symmetric: bool):
         _locate_mkl()
         import pypardiso
 
-        self._solver = pypardiso.PyPardisoSolver(mtype=-2)
+        self.symmetric = symmetric
+        self._binding = pypardiso.PyPardisoSolver(mtype=2 if symmetric else 11)
+        self._binding.set_iparm(2, 3)     # parallel nested-dissection reordering
+        self._binding.set_iparm(12, 0)    # solve A x = b with A in CSR
+        self._pattern = None              # (indptr, indices) of the analysed full matrix
+        self._ia = self._ja = self._take = self._data = None
+        self.analyses = self.factorizations = 0
+
+    @property
+    def mtype(self) -> int:
+        return int(self._binding.mtype)
+
+    def _call(self, phase: int, rhs: np.ndarray) -> np.ndarray:
+        import ctypes
+
+        binding = self._binding
+        rhs = np.asfortranarray(rhs, dtype=np.float64)
+        x = np.zeros_like(rhs)
+        error = ctypes.c_int32(0)
+        int_p, double_p = ctypes.POINTER(ctypes.c_int32), ctypes.POINTER(ctypes.c_double)
+        binding._mkl_pardiso(
+            binding.pt.ctypes.data_as(ctypes.POINTER(binding._pt_type[0])),
+            ctypes.byref(ctypes.c_int32(1)), ctypes.byref(ctypes.c_int32(1)),
+            ctypes.byref(ctypes.c_int32(binding.mtype)), ctypes.byref(ctypes.c_int32(phase)),
+            ctypes.byref(ctypes.c_int32(self._ia.size - 1)), self._data.ctypes.data_as(double_p),
+            self._ia.ctypes.data_as(int_p), self._ja.ctypes.data_as(int_p),
+            binding.perm.ctypes.data_as(int_p), ctypes.byref(ctypes.c_int32(1)),
+            binding.iparm.ctypes.data_as(int_p), ctypes.byref(ctypes.c_int32(0)),
+            rhs.ctypes.data_as(double_p), x.ctypes.data_as(double_p), ctypes.byref(error))
+        if error.value != 0:
+            raise _PardisoError(binding.mtype, phase, error.value)
+        return np.ascontiguousarray(x)
+
+    def _analyse(self, A: sp.csr_matrix) -> None:
+        if self._pattern is not None:
+            self._call(-1, np.zeros(A.shape[0]))   # release the old analysis and factor
+        rows = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr))
+        take = np.flatnonzero(A.indices >= rows) if self.symmetric else np.arange(A.nnz)
+        counts = np.bincount(rows[take], minlength=A.shape[0])
+        if np.any(counts == 0):
+            raise LinearSolveError("the tangent has an empty row (singular)")
+        self._pattern = (A.indptr.copy(), A.indices.copy())
+        self._take = take
+        self._ia = np.concatenate([[1], 1 + np.cumsum(counts)]).astype(np.int32)
+        self._ja = (A.indices[take] + 1).astype(np.int32)
+        self._data = np.ascontiguousarray(A.data[take], dtype=np.float64)
+        self._call(11, np.zeros(A.shape[0]))
+        self.analyses += 1
+
+    def factorize(self, matrix: sp.csr_matrix) -> None:
+        """Numerical factorisation of ``matrix`` (analysed first if its pattern is new)."""
+        A = matrix.tocsr()
+        if not A.has_sorted_indices:
+            A = A.sorted_indices()
+        same = (self._pattern is not None and np.array_equal(self._pattern[0], A.indptr)
+                and np.array_equal(self._pattern[1], A.indices))
+        if not same:
+            self._analyse(A)
+        self._data = np.ascontiguousarray(A.data[self._take], dtype=np.float64)
+        try:
+            self._call(22, np.zeros(A.shape[0]))
+        except _PardisoError as error:
+            if not (error.code == -4 and self.mtype == 2):
+                raise LinearSolveError(str(error)) from None
+            LOG.info("tangent not positive definite: PARDISO switches from Cholesky to LDL^T")
+            self._binding.mtype = -2
+            self._pattern = None
+            self.factorize(A)
+            return
+        self.factorizations += 1
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray:
+        """Solution with the last factor (forward and back substitution)."""
+        try:
+            return self._call(33, rhs)
+        except _PardisoError as error:
+            raise LinearSolveError(str(error)) from None
+
+
+class _PardisoError(Exception):
+    def __init__(self, mtype, phase, code):
+        hint = " (zero or negative pivot: singular tangent?)" if code == -4 else ""
+        super().__init__(f"PARDISO (mtype {mtype}, phase {phase}) failed with error {code}{hint}")
+        self.code = code
+
+
+class PardisoSolver:
+    """MKL PARDISO: Cholesky, or LDL^T once a tangent is not positive definite, or with
+    ``symmetric=False`` the real unsymmetric LU (mtype 11, the frictional contact tangent);
+    a factorisation per call, the symbolic analysis reused while the pattern is unchanged."""
+
+    def __init__(self, *, symmetric: bool = True):
+        self._pardiso = _Pardiso(symmetric=symmetric)
+        self.name = "pardiso" if symmetric else "pardiso-unsymmetric"
         self.seconds = 0.0
 
     def solve(self, matrix, rhs, rtol=None):
         start = time.perf_counter()
-        upper = sp.triu(matrix, format="csr")
-        upper.sort_indices()
         try:
-            x = self._solver.solve(upper, np.ascontiguousarray(rhs, dtype=np.float64))
-        except Exception as error:  # pypardiso raises its own error type on a failed factorisation
-            raise LinearSolveError(f"PARDISO failed: {error}") from None
-        self.seconds += time.perf_counter() - start
+            self._pardiso.factorize(matrix)
+            x = self._pardiso.solve(rhs)
+        finally:
+            self.seconds += time.perf_counter() - start
         if not np.all(np.isfinite(x)):
             raise LinearSolveError("PARDISO returned a non-finite solution (singular tangent?)")
         return x
@@ -109,11 +215,8 @@ class ReusedFactorSolver:
     name = "pardiso-pcg"
 
     def __init__(self, *, rtol: float = 1e-6, refactor_cost: float = 0.5, max_iterations: int = 40):
-        _locate_mkl()
-        import pypardiso
-
-        self._solver = pypardiso.PyPardisoSolver(mtype=-2)
-        self._factor = None
+        self._pardiso = _Pardiso(symmetric=True)
+        self._factored = False
         self._stale = False
         self.rtol = rtol
         self.refactor_cost = refactor_cost
@@ -125,23 +228,18 @@ class ReusedFactorSolver:
 
     def _factorize(self, matrix):
         start = time.perf_counter()
-        upper = sp.triu(matrix, format="csr")
-        upper.sort_indices()
-        try:
-            self._solver.factorize(upper)
-        except Exception as error:
-            raise LinearSolveError(f"PARDISO factorisation failed: {error}") from None
-        self._factor = upper
+        self._pardiso.factorize(matrix)
+        self._factored = True
         self.factorizations += 1
         self._factor_seconds = time.perf_counter() - start
 
     def _apply(self, vector):
-        return self._solver.solve(self._factor, np.ascontiguousarray(vector, dtype=np.float64))
+        return self._pardiso.solve(vector)
 
     def solve(self, matrix, rhs, rtol=None):
         start = time.perf_counter()
         try:
-            if self._factor is None or self._stale:
+            if not self._factored or self._stale:
                 self._factorize(matrix)
                 self._stale = False
                 self.iterations.append(0)
@@ -187,6 +285,29 @@ class ScipySolver:
         if not np.all(np.isfinite(x)):
             raise LinearSolveError("SuperLU returned a non-finite solution (singular tangent?)")
         return x
+
+
+def constrain(matrix: sp.spmatrix, fixed: np.ndarray) -> sp.csr_matrix:
+    """A copy of ``matrix`` with the rows and columns of the ``fixed`` DOFs zeroed and the
+    mean free diagonal on their diagonal (their increments are then zero).
+
+    The sparsity pattern is kept (zeros stay stored, no entry is added): a tangent with
+    an unchanged pattern keeps PARDISO's symbolic analysis. Every DOF's diagonal entry
+    must be in the pattern (it is for element-assembled matrices).
+    """
+    K = sp.csr_matrix(matrix, copy=True)
+    if not K.has_sorted_indices:
+        K.sort_indices()
+    fixed = np.asarray(fixed, dtype=bool)
+    rows = np.repeat(np.arange(K.shape[0]), np.diff(K.indptr))
+    on_diagonal = np.flatnonzero(K.indices == rows)
+    if on_diagonal.size != K.shape[0]:
+        raise ValueError("constrain needs every diagonal entry in the sparsity pattern")
+    diagonal = K.data[on_diagonal]
+    scale = float(np.mean(np.abs(diagonal[~fixed]))) if np.any(~fixed) else 1.0
+    K.data[fixed[rows] | fixed[K.indices]] = 0.0
+    K.data[on_diagonal[fixed]] = scale
+    return K
 
 
 def rigid_body_modes(coordinates: np.ndarray) -> np.ndarray:
@@ -272,14 +393,29 @@ class AmgCgSolver:
 
 
 def make_linear_solver(name: str = "auto", *, n_dofs: int, coordinates: np.ndarray | None = None,
-                       krylov_rtol: float = 1e-6) -> LinearSolver:
+                       krylov_rtol: float = 1e-6, symmetric: bool = True) -> LinearSolver:
     """The linear solver called ``name`` (one of :data:`LINEAR_SOLVERS`).
 
     ``auto`` takes pardiso (scipy when pypardiso is missing) below ``AUTO_KRYLOV_DOFS``
     unknowns and amg-cg above; ``coordinates`` (N, 3) are needed by amg-cg.
+
+    ``symmetric=False`` (frictional contact) asks for a solver of unsymmetric matrices:
+    ``auto`` and ``pardiso`` give PARDISO's unsymmetric LU (SuperLU without pypardiso),
+    ``scipy`` SuperLU; the CG-based ``pardiso-pcg`` and ``amg-cg`` need a symmetric tangent
+    and are replaced by that LU, with a warning.
     """
     if name not in LINEAR_SOLVERS:
         raise ValueError(f"linear_solver must be one of {', '.join(LINEAR_SOLVERS)}, got {name!r}")
+    if not symmetric:
+        if name in ("pardiso-pcg", "amg-cg"):
+            LOG.warning("linear_solver %r needs a symmetric tangent; the unsymmetric (frictional) "
+                        "tangent is factorised by LU instead", name)
+            name = "auto"
+        if name == "scipy" or (name == "auto" and not _has_pardiso()):
+            return ScipySolver()
+        if not _has_pardiso():
+            raise ValueError("linear_solver 'pardiso' needs pypardiso, which is not installed")
+        return PardisoSolver(symmetric=False)
     if name == "auto":
         if n_dofs > AUTO_KRYLOV_DOFS and coordinates is not None:
             name = "amg-cg"

@@ -45,14 +45,13 @@ from dataclasses import dataclass
 from typing import ClassVar, NamedTuple
 
 import numpy as np
-import scipy.sparse as sp
 
 from shoefem.contact import ContactParams, ContactResult, SurfaceContact, build_slaves
 from shoefem.contact_master import RigidMaster, build_meshed_master
 from shoefem.geometry import (HUB, LINING, RAIL, RAIL_BASE, TREAD, LiningParams, MeshSettings,
                               RailParams, build_lining_mesh, build_rail_mesh)
 from shoefem.kernels import InvertedElementError
-from shoefem.linsolve import LinearSolveError, make_linear_solver
+from shoefem.linsolve import LinearSolveError, constrain, make_linear_solver
 from shoefem.materials import LinearElastic, NeoHookean, get_material
 from shoefem.rail_surface import build_rail_surface
 from shoefem.solver import SolveError, SolverSettings
@@ -258,24 +257,16 @@ class _Constrained:
         self.solver, self.fixed, self.name = solver, fixed, solver.name
 
     def solve(self, matrix, rhs):
-        K = matrix.tocsr(copy=True)
-        rows = np.repeat(self.fixed, np.diff(K.indptr))
-        scale = float(np.mean(np.abs(K.diagonal()[~self.fixed])))
-        K.data[rows | self.fixed[K.indices]] = 0.0
-        K = K + sp.diags(scale * self.fixed.astype(float), format="csr")
-        rhs = np.where(self.fixed, 0.0, rhs)
-        return self.solver.solve(K.tocsr(), rhs)
+        return self.solver.solve(constrain(matrix, self.fixed), np.where(self.fixed, 0.0, rhs))
 
 
 def _make_linear(model: RollerModel, settings: SolverSettings):
     system = model.system
-    if model.contact.params.friction_coefficient > 0.0:
-        # SuperLU factorises the unsymmetric tangent; here it beat PARDISO's mtype 11
-        solver = make_linear_solver("scipy", n_dofs=system.n_dofs)
-    else:
-        solver = make_linear_solver(settings.linear_solver, n_dofs=system.n_dofs,
-                                    coordinates=system.coordinates,
-                                    krylov_rtol=settings.krylov_rtol)
+    # the slip tangent of Coulomb friction is unsymmetric: LU (PARDISO mtype 11 took
+    # 0.23-0.33 s on the coarse steel-rail tangent, SuperLU 0.75-1.0 s, idle machine)
+    solver = make_linear_solver(settings.linear_solver, n_dofs=system.n_dofs,
+                                coordinates=system.coordinates, krylov_rtol=settings.krylov_rtol,
+                                symmetric=model.contact.params.friction_coefficient == 0.0)
     return _Constrained(solver, system.fixed)
 
 

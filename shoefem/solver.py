@@ -29,10 +29,10 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse as sp
 
 from shoefem.kernels import InvertedElementError
 from shoefem.linsolve import LINEAR_SOLVERS, LinearSolveError, make_linear_solver
+from shoefem.linsolve import constrain as _constrain
 from shoefem.system import MechanicalSystem, ResidualTerm  # noqa: F401  (ResidualTerm re-exported)
 from shoefem.validation import check_min_int, check_range
 
@@ -146,16 +146,6 @@ class _Diverged(Exception):
     pass
 
 
-def _constrain(K: sp.csr_matrix, fixed: np.ndarray) -> sp.csr_matrix:
-    """Zero the rows and columns of fixed DOFs and put the mean diagonal on their diagonal."""
-    K = K.tocsr(copy=False)
-    rows = np.repeat(fixed, np.diff(K.indptr))
-    diagonal = K.diagonal()
-    scale = float(np.mean(np.abs(diagonal[~fixed]))) if np.any(~fixed) else 1.0
-    K.data[rows | fixed[K.indices]] = 0.0
-    return (K + sp.diags(fixed * scale)).tocsr()
-
-
 def _norm_free(R, free):
     return float(np.linalg.norm(R[free]))
 
@@ -192,14 +182,15 @@ def _tangent_predictor(system, u_last, lam, linear, stats):
     raise _Diverged("the tangent predictor inverts elements")
 
 
-def _newton(system, u, lam, settings, linear, stats, *, tangent_predictor=False):
+def _newton(system, u, lam, settings, linear, stats, *, tangent_predictor=False, start_residual=None):
+    """Equilibrium at ``lam`` from ``u`` (whose residual ``start_residual`` may be known)."""
     free = ~system.fixed
     if tangent_predictor:
         u, R = _tangent_predictor(system, u, lam, linear, stats)
     else:
         u = u.copy()
         u[system.fixed] = system.prescribed(lam)[system.fixed]
-        R = system.residual(u, lam)
+        R = system.residual(u, lam) if start_residual is None else start_residual
     previous = None
     for iteration in range(settings.max_iterations + 1):
         scale = max(np.linalg.norm(R[system.fixed]), lam * np.linalg.norm(system.external_force), 1e-300)
@@ -268,8 +259,9 @@ def _line_search(system, u, du, R, lam, settings):
 
 
 def _predict(system, history, lam_next):
-    """Start of the next increment: the converged path extrapolated (Lagrange polynomial
-    through the last two or three states), else the last state."""
+    """Start of the next increment and its residual: the converged path extrapolated
+    (Lagrange polynomial through the last two or three states), else the last state
+    (residual None)."""
     lams = [lam for lam, _ in history]
     guess = np.zeros_like(history[-1][1])
     for j, (lam_j, u_j) in enumerate(history):
@@ -277,10 +269,9 @@ def _predict(system, history, lam_next):
         guess += weight * u_j
     guess[system.fixed] = system.prescribed(lam_next)[system.fixed]
     try:
-        system.residual(guess, lam_next)
+        return guess, system.residual(guess, lam_next)
     except InvertedElementError:
-        return history[-1][1]
-    return guess
+        return history[-1][1], None
 
 
 def solve_system(system: MechanicalSystem, settings: SolverSettings = SolverSettings(), *,
@@ -318,10 +309,11 @@ def solve_system(system: MechanicalSystem, settings: SolverSettings = SolverSett
             if next_level - target < 1e-9 * nominal:
                 target = min(next_level, 1.0)
             extrapolate = settings.predictor and len(history) > 1
-            start = _predict(system, history, target) if extrapolate else u
+            start, start_residual = _predict(system, history, target) if extrapolate else (u, None)
             try:
                 u_new, iterations = _newton(system, start, target, settings, linear, stats,
-                                            tangent_predictor=settings.predictor and start is u)
+                                            tangent_predictor=settings.predictor and start is u,
+                                            start_residual=start_residual)
             except (_Diverged, InvertedElementError, LinearSolveError) as error:
                 LOG.info("increment %.6g -> %.6g failed (%s); cutting back", lam, target, error)
                 cutbacks += 1

@@ -46,3 +46,64 @@ def test_bad_choices():
         make_linear_solver("cholesky", n_dofs=10)
     with pytest.raises(ValueError, match="coordinates"):
         make_linear_solver("amg-cg", n_dofs=10)
+
+
+def _unsymmetric(K, seed=1):
+    """K plus a random unsymmetric part on its own pattern (like the slip tangent)."""
+    noise = K.copy()
+    noise.data = np.random.default_rng(seed).uniform(-0.05, 0.05, K.nnz) * np.abs(K.data).max()
+    return (K + noise.multiply(abs(K) > 0)).tocsr()
+
+
+@pytest.mark.parametrize("name", ["auto", "pardiso", "scipy", "amg-cg"])
+def test_unsymmetric_tangents_get_an_lu(tangent, name):
+    K, rhs, coordinates = tangent
+    A = _unsymmetric(K)
+    assert abs(A - A.T).max() > 1e-3 * abs(A).max()
+    solver = make_linear_solver(name, n_dofs=A.shape[0], coordinates=coordinates, symmetric=False)
+    assert solver.name in ("pardiso-unsymmetric", "scipy")
+    x = solver.solve(A, rhs)
+    assert np.linalg.norm(A @ x - rhs) < 1e-10 * np.linalg.norm(rhs)
+
+
+def test_pardiso_analyses_a_pattern_once():
+    pytest.importorskip("pypardiso")
+    from shoefem.linsolve import PardisoSolver
+
+    system = build_block_system(BlockParams(divisions=(6, 6, 3)))
+    _, K = system.residual_and_tangent(np.zeros(system.n_dofs), 0.0)
+    K = _constrain(K, system.fixed)   # small-strain stiffness: positive definite
+    rhs = np.random.default_rng(2).standard_normal(system.n_dofs)
+    solver = PardisoSolver()
+    for scale in (1.0, 2.0, 3.0):  # same pattern, new values: numerical factorisation only
+        x = solver.solve(scale * K, rhs)
+        assert np.linalg.norm(scale * K @ x - rhs) < 1e-10 * np.linalg.norm(rhs)
+    assert (solver._pardiso.analyses, solver._pardiso.factorizations, solver._pardiso.mtype) == (1, 3, 2)
+    smaller = K[:-3, :-3].tocsr()  # a new pattern is analysed afresh
+    x = solver.solve(smaller, rhs[:-3])
+    assert np.linalg.norm(smaller @ x - rhs[:-3]) < 1e-10 * np.linalg.norm(rhs)
+    assert solver._pardiso.analyses == 2
+
+
+def test_pardiso_falls_back_to_ldlt_on_an_indefinite_tangent(tangent):
+    pytest.importorskip("pypardiso")
+    from shoefem.linsolve import PardisoSolver
+
+    K, rhs, _ = tangent   # far from equilibrium (top face moved, interior not): indefinite
+    assert np.linalg.eigvalsh(K.toarray()).min() < 0.0
+    solver = PardisoSolver()
+    x = solver.solve(K, rhs)
+    assert solver._pardiso.mtype == -2
+    assert np.linalg.norm(K @ x - rhs) < 1e-10 * np.linalg.norm(rhs)
+
+
+def test_pardiso_reports_a_singular_matrix():
+    pytest.importorskip("pypardiso")
+    import scipy.sparse as sp
+
+    from shoefem.linsolve import LinearSolveError, PardisoSolver
+
+    empty_row = sp.csr_matrix(np.diag([1.0, 0.0, 2.0]))
+    empty_row.eliminate_zeros()
+    with pytest.raises(LinearSolveError, match="empty row"):
+        PardisoSolver().solve(empty_row, np.ones(3))
