@@ -40,17 +40,20 @@ _CHUNK = 1024   # elements per batch: 1024 beat 4096 by 10-20% (cache), 32x32x16
 
 
 def kernel_threads() -> int:
-    """Threads of the element kernels: ``SHOEFEM_THREADS`` or the usable cores.
+    """Threads of the element kernels: ``SHOEFEM_THREADS``, else ``OMP_NUM_THREADS`` (Dask
+    workers set it to 1, so parallel cases do not oversubscribe the cores), else the
+    usable cores.
 
     NumPy's batched matmul and einsum release the GIL, so chunks of elements run in
     parallel threads: the 32 x 32 x 16 block's tangent took 0.41 s on one thread and
     0.20 s on two (2-core machine, idle).
     """
-    value = os.environ.get("SHOEFEM_THREADS")
-    if value is not None:
-        if not value.isdigit() or int(value) < 1:
-            raise ValueError(f"SHOEFEM_THREADS must be a whole number >= 1, got {value!r}")
-        return int(value)
+    for name in ("SHOEFEM_THREADS", "OMP_NUM_THREADS"):
+        value = os.environ.get(name)
+        if value is not None:
+            if not value.strip().isdigit() or int(value) < 1:
+                raise ValueError(f"{name} must be a whole number >= 1, got {value!r}")
+            return int(value)
     return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
 
 
