@@ -339,7 +339,7 @@ class AmgCgSolver:
 
     name = "amg-cg"
 
-    def __init__(self, coordinates: np.ndarray, *, rtol: float = 1e-6, rebuild_iterations: int = 60,
+    def __init__(self, coordinates: np.ndarray, *, rtol: float = 1e-6, rebuild_iterations: int = 40,
                  max_iterations: int = 2000):
         self.modes = rigid_body_modes(np.asarray(coordinates, dtype=float))
         self.rtol = rtol
@@ -357,11 +357,12 @@ class AmgCgSolver:
         self._hierarchy = pyamg.smoothed_aggregation_solver(
             bsr, B=self.modes, symmetry="symmetric", strength=("symmetric", {"theta": 0.0}),
             smooth=("jacobi", {"omega": 4.0 / 3.0, "degree": 1}), max_coarse=500, coarse_solver="splu",
-            # forward sweep before, backward after: the V-cycle stays symmetric (CG needs
-            # that) at half the smoothing of symmetric sweeps on both sides; 7-9% less
-            # time per solve on the 40 x 40 x 14 block's tangents despite more iterations
-            presmoother=("block_gauss_seidel", {"sweep": "forward"}),
-            postsmoother=("block_gauss_seidel", {"sweep": "backward"}))
+            # two forward sweeps before, two backward after: the V-cycle stays symmetric
+            # (CG needs that). On eight Newton tangents of the 40 x 40 x 14 mixed block
+            # (idle machine) this took 14.5 s with 7-33 CG iterations per solve, one sweep
+            # each side 17.9 s (12-54), three 15.8 s, two symmetric sweeps each side 21.1 s
+            presmoother=("block_gauss_seidel", {"sweep": "forward", "iterations": 2}),
+            postsmoother=("block_gauss_seidel", {"sweep": "backward", "iterations": 2}))
         LOG.debug("AMG hierarchy %s built in %.1f s", [level.A.shape[0] for level in self._hierarchy.levels],
                   time.perf_counter() - start)
 

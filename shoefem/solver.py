@@ -183,7 +183,8 @@ def _tangent_predictor(system, u_last, lam, linear, stats):
 
 
 def _newton(system, u, lam, settings, linear, stats, *, tangent_predictor=False, start_residual=None):
-    """Equilibrium at ``lam`` from ``u`` (whose residual ``start_residual`` may be known)."""
+    """Equilibrium at ``lam`` from ``u`` (whose residual ``start_residual`` may be known):
+    (u, iterations, R(u))."""
     free = ~system.fixed
     if tangent_predictor:
         u, R = _tangent_predictor(system, u, lam, linear, stats)
@@ -200,7 +201,7 @@ def _newton(system, u, lam, settings, linear, stats, *, tangent_predictor=False,
         if not np.isfinite(norm):
             raise _Diverged("non-finite residual")
         if norm <= settings.residual_rtol * scale:
-            return u, iteration + int(tangent_predictor)
+            return u, iteration + int(tangent_predictor), R
         if iteration == settings.max_iterations:
             break
         _, K = _tangent_system(system, u, lam, stats)
@@ -311,7 +312,7 @@ def solve_system(system: MechanicalSystem, settings: SolverSettings = SolverSett
             extrapolate = settings.predictor and len(history) > 1
             start, start_residual = _predict(system, history, target) if extrapolate else (u, None)
             try:
-                u_new, iterations = _newton(system, start, target, settings, linear, stats,
+                u_new, iterations, R_new = _newton(system, start, target, settings, linear, stats,
                                             tangent_predictor=settings.predictor and start is u,
                                             start_residual=start_residual)
             except (_Diverged, InvertedElementError, LinearSolveError) as error:
@@ -325,12 +326,13 @@ def solve_system(system: MechanicalSystem, settings: SolverSettings = SolverSett
                                      f"after: {error}", result) from None
                 continue
             total_iterations += iterations
+            reactions = system.reactions(u_new, target, residual=R_new)  # before commits change terms
             for term in system.terms:
                 term.commit(u_new)
             on_level = abs(target - next_level) < 1e-9 * nominal or target >= 1.0
             lam, u = float(target), u_new
             history = (history + [(lam, u)])[-settings.predictor_order - 1:]
-            steps.append(StepResult(load_factor=lam, displacement_m=u, reactions_n=system.reactions(u, lam),
+            steps.append(StepResult(load_factor=lam, displacement_m=u, reactions_n=reactions,
                                     iterations=iterations, nominal=on_level))
             LOG.info("load factor %.6g converged in %d iterations (%.1f s)", lam, iterations,
                      time.perf_counter() - clock)

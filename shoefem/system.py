@@ -245,13 +245,18 @@ class MechanicalSystem:
             K = K + sp.csr_matrix(dr)
         return R - load_factor * self.external_force, K.tocsr()
 
-    def reactions(self, u: np.ndarray, load_factor: float = 1.0) -> dict[str, dict[str, np.ndarray]]:
+    def reactions(self, u: np.ndarray, load_factor: float = 1.0, *,
+                  residual: np.ndarray | None = None) -> dict[str, dict[str, np.ndarray]]:
         """Force (3,), N, that supports, contact and loads apply to each named boundary.
 
         It is the sum of the body's internal force over the boundary's nodes (minus the
         external load there): at equilibrium, what the surroundings apply through it.
+        ``residual``, the known R(u) at ``load_factor``, spares evaluating the bodies again.
         """
-        force = self.internal_force(u)[0] - load_factor * self.external_force
+        if residual is None:
+            force = self.internal_force(u)[0] - load_factor * self.external_force
+        else:
+            force = residual - sum((term.evaluate(u)[0] for term in self.terms), np.zeros(self.n_dofs))
         out = {}
         for body in self.bodies:
             out[body.name] = {name: force[self.boundary_dofs(body.name, name)].sum(axis=0)

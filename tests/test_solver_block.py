@@ -52,3 +52,17 @@ def test_cli_table(capsys):
 def test_cli_bad_input_is_a_clear_error(argv, message, capsys):
     assert main(["verify", "block", *argv]) == 2
     assert message in capsys.readouterr().err
+
+
+def test_reactions_from_a_known_residual_equal_a_fresh_evaluation():
+    """The load stepping reuses Newton's last residual for the reactions; with no extra
+    terms and with a dead load they must equal the internal force summed anew."""
+    from shoefem.verification import build_block_system
+
+    system = build_block_system(BlockParams(divisions=(4, 4, 2)))
+    system.external_force[system.boundary_dofs("block", "top", 0)] = 1.5   # a dead x load, N
+    u = np.random.default_rng(3).uniform(-1e-5, 1e-5, system.n_dofs)
+    fresh = system.reactions(u, 0.7)
+    reused = system.reactions(u, 0.7, residual=system.residual(u, 0.7))
+    for name in fresh["block"]:
+        np.testing.assert_allclose(reused["block"][name], fresh["block"][name], rtol=1e-12, atol=1e-12)
