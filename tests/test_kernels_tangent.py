@@ -69,3 +69,47 @@ def test_inverted_element_is_detected():
 def test_non_hexahedral_mesh_is_rejected():
     with pytest.raises(ValueError, match="hexahedral"):
         build_hex_geometry(skfem.MeshTet())
+
+
+@pytest.mark.parametrize("formulation", ["full", "mixed"])
+def test_threaded_chunks_give_the_serial_result(formulation, monkeypatch):
+    """assemble_body splits the elements into chunks run on kernel_threads() threads; the
+    numbers must not depend on the split or the thread count."""
+    from shoefem.kernels import assemble_body
+
+    mesh = _distorted_mesh(seed=4, n=(4, 3, 3))
+    geometry = build_hex_geometry(mesh)
+    u = 0.05 * np.random.default_rng(5).standard_normal((mesh.nvertices, 3))
+    results = []
+    for threads, chunk in (("1", 10_000), ("2", 7), ("3", 5)):
+        monkeypatch.setenv("SHOEFEM_THREADS", threads)
+        results.append(assemble_body(geometry, u, mu=1.1, kappa=9.0, formulation=formulation,
+                                     tangent=True, chunk=chunk))
+    for force, matrices in results[1:]:
+        np.testing.assert_array_equal(force, results[0][0])
+        np.testing.assert_array_equal(matrices, results[0][1])
+
+
+def test_thread_count_from_the_environment(monkeypatch):
+    from shoefem.kernels import kernel_threads
+
+    monkeypatch.setenv("OMP_NUM_THREADS", "3")
+    monkeypatch.delenv("SHOEFEM_THREADS", raising=False)
+    assert kernel_threads() == 3
+    monkeypatch.setenv("SHOEFEM_THREADS", "2")
+    assert kernel_threads() == 2
+    monkeypatch.setenv("SHOEFEM_THREADS", "two")
+    with pytest.raises(ValueError, match="SHOEFEM_THREADS"):
+        kernel_threads()
+
+
+def test_an_inverted_element_in_a_worker_thread_reaches_the_caller(monkeypatch):
+    from shoefem.kernels import assemble_body
+
+    mesh = _distorted_mesh(n=(3, 3, 3))
+    geometry = build_hex_geometry(mesh)
+    u = np.zeros((mesh.nvertices, 3))
+    u[mesh.t[:, -1]] = -3.0 * (mesh.p[:, mesh.t[:, -1]].T - 0.5)   # turn the last element inside out
+    monkeypatch.setenv("SHOEFEM_THREADS", "2")
+    with pytest.raises(InvertedElementError):
+        assemble_body(geometry, u, mu=1.0, kappa=10.0, formulation="full", tangent=True, chunk=4)
