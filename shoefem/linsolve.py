@@ -127,9 +127,20 @@ class _Pardiso:
             raise _PardisoError(binding.mtype, phase, error.value)
         return np.ascontiguousarray(x)
 
-    def _analyse(self, A: sp.csr_matrix) -> None:
+    def release(self) -> None:
+        """Free PARDISO's analysis and factor (phase -1); the next factorisation analyses."""
         if self._pattern is not None:
-            self._call(-1, np.zeros(A.shape[0]))   # release the old analysis and factor
+            self._pattern = None
+            self._call(-1, np.zeros(self._ia.size - 1))
+
+    def __del__(self):
+        try:
+            self.release()
+        except Exception:  # interpreter shutdown or a failed binding: nothing to free
+            pass
+
+    def _analyse(self, A: sp.csr_matrix) -> None:
+        self.release()
         rows = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr))
         take = np.flatnonzero(A.indices >= rows) if self.symmetric else np.arange(A.nnz)
         counts = np.bincount(rows[take], minlength=A.shape[0])
@@ -159,8 +170,8 @@ class _Pardiso:
             if not (error.code == -4 and self.mtype == 2):
                 raise LinearSolveError(str(error)) from None
             LOG.info("tangent not positive definite: PARDISO switches from Cholesky to LDL^T")
+            self.release()
             self._binding.mtype = -2
-            self._pattern = None
             self.factorize(A)
             return
         self.factorizations += 1

@@ -83,6 +83,10 @@ def test_pardiso_analyses_a_pattern_once():
     x = solver.solve(smaller, rhs[:-3])
     assert np.linalg.norm(smaller @ x - rhs[:-3]) < 1e-10 * np.linalg.norm(rhs)
     assert solver._pardiso.analyses == 2
+    solver._pardiso.release()   # frees PARDISO's memory; the next solve analyses again
+    x = solver.solve(K, rhs)
+    assert np.linalg.norm(K @ x - rhs) < 1e-10 * np.linalg.norm(rhs)
+    assert solver._pardiso.analyses == 3
 
 
 def test_pardiso_falls_back_to_ldlt_on_an_indefinite_tangent(tangent):
