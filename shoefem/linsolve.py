@@ -21,6 +21,7 @@ pardiso-pcg up to ``AUTO_KRYLOV_DOFS`` and amg-cg above (scipy when pypardiso is
 
 from __future__ import annotations
 
+import contextlib
 import glob
 import os
 import site
@@ -46,10 +47,32 @@ class LinearSolveError(RuntimeError):
 
 class LinearSolver(Protocol):
     name: str
+    #: True when a matrix passed again costs only a substitution (a kept factor)
+    keeps_factor: bool
 
     def solve(self, matrix: sp.csr_matrix, rhs: np.ndarray, rtol: float | None = None) -> np.ndarray:
         """Solution x of matrix @ x = rhs (symmetric matrix); iterative solvers may stop at
-        the relative residual ``rtol`` (direct solvers ignore it)."""
+        the relative residual ``rtol`` (direct solvers ignore it). The same matrix object
+        passed again is taken as unchanged (a direct solver reuses its factor): pass a new
+        object for new values, never a matrix modified in place."""
+
+
+@contextlib.contextmanager
+def serial_openblas():
+    """Context (or decorator) that runs OpenBLAS, NumPy's and SciPy's BLAS, on one thread.
+
+    Between its calls OpenBLAS's threads spin on the cores that MKL PARDISO's OpenMP
+    threads and the element-kernel threads need. On the 32 x 32 x 16 block (2-core machine)
+    a PARDISO substitution inside CG took 0.118 s on average with OpenBLAS on two threads
+    and 0.078 s on one, and the whole solve 23.0 s against 19.1 s. MKL keeps its threads.
+    """
+    try:
+        from threadpoolctl import ThreadpoolController
+    except ImportError:
+        yield
+        return
+    with ThreadpoolController().select(internal_api="openblas").limit(limits=1):
+        yield
 
 
 def _locate_mkl() -> None:
@@ -198,13 +221,18 @@ class PardisoSolver:
 
     def __init__(self, *, symmetric: bool = True):
         self._pardiso = _Pardiso(symmetric=symmetric)
+        self._factored = None             # the matrix object of the current factor
+        self.keeps_factor = True
         self.name = "pardiso" if symmetric else "pardiso-unsymmetric"
         self.seconds = 0.0
 
     def solve(self, matrix, rhs, rtol=None):
         start = time.perf_counter()
         try:
-            self._pardiso.factorize(matrix)
+            if matrix is not self._factored:
+                self._factored = None
+                self._pardiso.factorize(matrix)
+                self._factored = matrix
             x = self._pardiso.solve(rhs)
         finally:
             self.seconds += time.perf_counter() - start
@@ -216,7 +244,8 @@ class PardisoSolver:
 class ReusedFactorSolver:
     """CG on the current tangent, preconditioned by a PARDISO factorisation of an earlier one.
 
-    The first call factorises (exact solve). Later calls run CG with that factor as the
+    The first call factorises (exact solve), and so does the same matrix object passed
+    again (a kept tangent: one substitution). Later calls run CG with that factor as the
     preconditioner; after a CG solve that took longer than ``refactor_cost`` times the last
     factorisation, the next matrix is factorised afresh (and whenever CG fails). Between nearby Newton iterates and load steps the old
     factor is an excellent preconditioner, and a triangular solve costs a fraction of a
@@ -224,10 +253,11 @@ class ReusedFactorSolver:
     """
 
     name = "pardiso-pcg"
+    keeps_factor = True
 
     def __init__(self, *, rtol: float = 1e-6, refactor_cost: float = 0.5, max_iterations: int = 40):
         self._pardiso = _Pardiso(symmetric=True)
-        self._factored = False
+        self._factored = None             # the matrix object of the current factor
         self._stale = False
         self.rtol = rtol
         self.refactor_cost = refactor_cost
@@ -239,8 +269,9 @@ class ReusedFactorSolver:
 
     def _factorize(self, matrix):
         start = time.perf_counter()
+        self._factored = None
         self._pardiso.factorize(matrix)
-        self._factored = True
+        self._factored = matrix
         self.factorizations += 1
         self._factor_seconds = time.perf_counter() - start
 
@@ -250,7 +281,10 @@ class ReusedFactorSolver:
     def solve(self, matrix, rhs, rtol=None):
         start = time.perf_counter()
         try:
-            if not self._factored or self._stale:
+            if matrix is self._factored:
+                self.iterations.append(0)
+                return self._checked(self._apply(rhs))
+            if self._factored is None or self._stale:
                 self._factorize(matrix)
                 self._stale = False
                 self.iterations.append(0)
@@ -282,17 +316,29 @@ class ReusedFactorSolver:
 
 
 class ScipySolver:
-    """SciPy SuperLU (``scipy.sparse.linalg.spsolve``), the fallback."""
+    """SciPy SuperLU (``scipy.sparse.linalg.splu``), the fallback; the factor is kept for
+    the same matrix object passed again."""
 
     name = "scipy"
+    keeps_factor = True
 
     def __init__(self):
         self.seconds = 0.0
+        self._factored = self._lu = None
 
     def solve(self, matrix, rhs, rtol=None):
         start = time.perf_counter()
-        x = spla.spsolve(sp.csc_matrix(matrix), rhs)
-        self.seconds += time.perf_counter() - start
+        try:
+            if matrix is not self._factored:
+                self._factored = None
+                try:
+                    self._lu = spla.splu(sp.csc_matrix(matrix))
+                except RuntimeError as error:  # "Factor is exactly singular"
+                    raise LinearSolveError(f"SuperLU failed: {error}") from None
+                self._factored = matrix
+            x = self._lu.solve(np.asarray(rhs, dtype=np.float64))
+        finally:
+            self.seconds += time.perf_counter() - start
         if not np.all(np.isfinite(x)):
             raise LinearSolveError("SuperLU returned a non-finite solution (singular tangent?)")
         return x
@@ -349,6 +395,7 @@ class AmgCgSolver:
     """
 
     name = "amg-cg"
+    keeps_factor = False
 
     def __init__(self, coordinates: np.ndarray, *, rtol: float = 1e-6, rebuild_iterations: int = 40,
                  max_iterations: int = 2000):

@@ -51,7 +51,7 @@ from shoefem.contact_master import RigidMaster, build_meshed_master
 from shoefem.geometry import (HUB, LINING, RAIL, RAIL_BASE, TREAD, LiningParams, MeshSettings,
                               RailParams, build_lining_mesh, build_rail_mesh)
 from shoefem.kernels import InvertedElementError
-from shoefem.linsolve import LinearSolveError, constrain, make_linear_solver
+from shoefem.linsolve import LinearSolveError, constrain, make_linear_solver, serial_openblas
 from shoefem.materials import LinearElastic, NeoHookean, get_material
 from shoefem.rail_surface import build_rail_surface
 from shoefem.solver import SolveError, SolverSettings
@@ -338,6 +338,7 @@ def _hit_force(model, low, high, load, settings, linear):
     raise _Diverged("the search for the target force did not converge")
 
 
+@serial_openblas()
 def solve_roller(model: RollerModel, load: LoadSteps = LoadSteps(),
                  settings: SolverSettings = SolverSettings(), *,
                  progress: bool | None = None) -> RollerResult:

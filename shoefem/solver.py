@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from shoefem.kernels import InvertedElementError
-from shoefem.linsolve import LINEAR_SOLVERS, LinearSolveError, make_linear_solver
+from shoefem.linsolve import LINEAR_SOLVERS, LinearSolveError, make_linear_solver, serial_openblas
 from shoefem.linsolve import constrain as _constrain
 from shoefem.system import MechanicalSystem, ResidualTerm  # noqa: F401  (ResidualTerm re-exported)
 from shoefem.validation import check_min_int, check_range
@@ -70,6 +70,10 @@ class SolverSettings:
                                        (see ``_forcing``), at most 1e-2
     predictor                 True     extrapolate the converged path
     predictor_order           2        degree of the extrapolating polynomial (1 or 2)
+    tangent_reuse_ratio       0.05     keep the last tangent (modified Newton) while an
+                                       iteration cut the residual by this factor or more,
+                                       with a factorising linear solver (not amg-cg);
+                                       0 assembles a tangent at every iteration
     ========================  =======  ===================================================
     """
 
@@ -85,6 +89,7 @@ class SolverSettings:
     krylov_rtol: float = 1e-8
     predictor: bool = True
     predictor_order: int = 2
+    tangent_reuse_ratio: float = 0.05
 
     def __post_init__(self):
         check_min_int("steps", self.steps, 1)
@@ -97,6 +102,7 @@ class SolverSettings:
         check_range("predictor_order", check_min_int("predictor_order", self.predictor_order, 1), 1, 2)
         check_range("min_step", self.min_step, 0.0, 1.0, low_open=True)
         check_range("krylov_rtol", self.krylov_rtol, 0.0, 1.0, low_open=True, high_open=True)
+        check_range("tangent_reuse_ratio", self.tangent_reuse_ratio, 0.0, 1.0, high_open=True)
         if self.linear_solver not in LINEAR_SOLVERS:
             raise ValueError(f"linear_solver must be one of {', '.join(LINEAR_SOLVERS)}, got {self.linear_solver!r}")
 
@@ -184,7 +190,16 @@ def _tangent_predictor(system, u_last, lam, linear, stats):
 
 def _newton(system, u, lam, settings, linear, stats, *, tangent_predictor=False, start_residual=None):
     """Equilibrium at ``lam`` from ``u`` (whose residual ``start_residual`` may be known):
-    (u, iterations, R(u))."""
+    (u, iterations, R(u)).
+
+    An iteration that cut the relative residual by ``settings.tangent_reuse_ratio`` or more
+    lets the next one keep its tangent (modified Newton, which then contracts by about
+    that factor again): no assembly, and the factorising linear solver only substitutes.
+    Not with a Krylov solver (amg-cg): there a kept tangent costs a full Krylov solve for
+    a linear instead of a quadratic contraction (40 x 40 x 14 mixed block: 37 Newton
+    iterations and 97 s against 25 and 85 s).
+    """
+    reuse_ratio = settings.tangent_reuse_ratio if getattr(linear, "keeps_factor", False) else 0.0
     free = ~system.fixed
     if tangent_predictor:
         u, R = _tangent_predictor(system, u, lam, linear, stats)
@@ -192,37 +207,49 @@ def _newton(system, u, lam, settings, linear, stats, *, tangent_predictor=False,
         u = u.copy()
         u[system.fixed] = system.prescribed(lam)[system.fixed]
         R = system.residual(u, lam) if start_residual is None else start_residual
-    previous = None
+    K = None            # the constrained tangent of the last iteration
+    fresh = None        # relative residual where the last fresh tangent was assembled
+    quadratic = 1.0     # Newton constant C of r' = C r^2 (relative residuals)
+    relative = reused = None
     for iteration in range(settings.max_iterations + 1):
         scale = max(np.linalg.norm(R[system.fixed]), lam * np.linalg.norm(system.external_force), 1e-300)
         norm = _norm_free(R, free)
-        LOG.debug("load factor %.6g, iteration %d: |R_free| = %.3e N (target %.3e N)",
-                  lam, iteration, norm, settings.residual_rtol * scale)
+        LOG.debug("load factor %.6g, iteration %d: |R_free| = %.3e N (target %.3e N)%s",
+                  lam, iteration, norm, settings.residual_rtol * scale, " (tangent kept)" if reused else "")
         if not np.isfinite(norm):
             raise _Diverged("non-finite residual")
         if norm <= settings.residual_rtol * scale:
             return u, iteration + int(tangent_predictor), R
         if iteration == settings.max_iterations:
             break
-        _, K = _tangent_system(system, u, lam, stats)
+        previous, relative = relative, norm / scale
+        contraction = None if previous is None else relative / previous
+        if fresh is not None and not reused:
+            quadratic = min(1.0, relative / fresh ** 2)
+        reused = K is not None and contraction is not None and contraction <= reuse_ratio
+        if reused:
+            expected = contraction * relative
+        else:
+            _, tangent = _tangent_system(system, u, lam, stats)
+            K = _constrain(tangent, system.fixed)
+            fresh, expected = relative, quadratic * relative ** 2
         rhs = -R
         rhs[system.fixed] = 0.0
-        forcing = _forcing(norm / scale, previous, settings)
-        previous = norm / scale
-        du = _linear_solve(linear, _constrain(K, system.fixed), rhs, stats, rtol=forcing)
+        du = _linear_solve(linear, K, rhs, stats, rtol=_forcing(relative, expected, settings))
         u, R = _line_search(system, u, du, R, lam, settings)
     raise _Diverged(f"no convergence in {settings.max_iterations} iterations")
 
 
-def _forcing(relative, previous, settings):
-    """Relative tolerance of an inexact (Krylov) Newton solve.
+def _forcing(relative, expected, settings):
+    """Relative tolerance of an inexact (Krylov) Newton solve at the relative residual
+    ``relative``.
 
-    Newton reaches at best r' = C r^2 (relative residuals; C estimated from the last two
-    iterations, 1 at first) and need not go below the target t, so the linear error
-    eta r may be a tenth of max(C r^2, t): eta = 0.1 max(C r, t / r).
+    The iteration reaches at best the relative residual ``expected`` (C r^2 for a fresh
+    tangent, C estimated from the last two fresh iterations, 1 at first; q r for a kept
+    tangent that last contracted by q) and need not go below the target t, so the linear
+    error eta r may be a tenth of max(expected, t): eta = 0.1 max(expected, t) / r.
     """
-    contraction = 1.0 if previous is None else min(1.0, relative / previous ** 2)
-    eta = 0.1 * max(contraction * relative, settings.residual_rtol / relative)
+    eta = 0.1 * max(expected, settings.residual_rtol) / relative
     return float(np.clip(eta, settings.krylov_rtol, 1e-2))
 
 
@@ -275,6 +302,7 @@ def _predict(system, history, lam_next):
         return history[-1][1], None
 
 
+@serial_openblas()
 def solve_system(system: MechanicalSystem, settings: SolverSettings = SolverSettings(), *,
                  progress: bool | None = None) -> SolveResult:
     """Push the load factor from 0 to 1 and return every converged increment.

@@ -182,3 +182,22 @@ def test_linear_elastic_steel_cube_in_uniaxial_tension():
     assert u_x == pytest.approx(-steel.poisson_ratio * strain * L, rel=1e-9)
     vm = compute_stress(system, step)["cube"].von_mises_pa
     assert vm == pytest.approx(steel.youngs_modulus_pa * strain, rel=1e-9)
+
+
+def test_kept_tangents_reach_the_same_equilibrium_with_fewer_assemblies():
+    """Modified Newton (tangent kept after a strong contraction) converges to the same state."""
+    params = BlockParams(divisions=(4, 4, 2), compression_m=0.002)
+    runs = {}
+    for ratio in (0.0, 0.05):
+        system = build_block_system(params)
+        calls = []
+        assemble = system.residual_and_tangent
+        system.residual_and_tangent = lambda u, lam: (calls.append(lam), assemble(u, lam))[1]
+        result = solve_system(system, SolverSettings(steps=4, tangent_reuse_ratio=ratio, residual_rtol=1e-10))
+        runs[ratio] = (result, len(calls))
+    (full, full_tangents), (kept, kept_tangents) = runs[0.0], runs[0.05]
+    assert kept_tangents < full_tangents
+    for a, b in zip(full.steps, kept.steps):
+        assert np.abs(a.displacement_m - b.displacement_m).max() < 1e-9 * np.abs(a.displacement_m).max()
+    with pytest.raises(ValueError, match="tangent_reuse_ratio"):
+        SolverSettings(tangent_reuse_ratio=1.0)

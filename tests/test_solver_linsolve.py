@@ -111,3 +111,39 @@ def test_pardiso_reports_a_singular_matrix():
     empty_row.eliminate_zeros()
     with pytest.raises(LinearSolveError, match="empty row"):
         PardisoSolver().solve(empty_row, np.ones(3))
+
+
+@pytest.mark.parametrize("name", ["pardiso", "pardiso-pcg", "scipy"])
+def test_the_same_matrix_object_reuses_its_factor(tangent, name):
+    """A kept Newton tangent (modified Newton) passes the same object again: one substitution."""
+    if name.startswith("pardiso"):
+        pytest.importorskip("pypardiso")
+    K, rhs, coordinates = tangent
+    solver = make_linear_solver(name, n_dofs=K.shape[0], coordinates=coordinates, krylov_rtol=1e-10)
+    for rhs_k in (rhs, 2.0 * rhs, -rhs):
+        x = solver.solve(K, rhs_k)
+        assert np.linalg.norm(K @ x - rhs_k) < 1e-8 * np.linalg.norm(rhs)
+    copy = K.copy()   # an equal matrix in a new object counts as new
+    copy.data *= 1.5
+    x = solver.solve(copy, rhs)
+    assert np.linalg.norm(copy @ x - rhs) < 1e-8 * np.linalg.norm(rhs)
+    if name.startswith("pardiso"):
+        expected = 1 if name == "pardiso-pcg" else 2   # pcg preconditions the new one with the old factor
+        assert solver._pardiso.factorizations == expected
+    else:
+        assert solver._factored is copy
+
+
+def test_openblas_runs_serially_inside_the_solvers():
+    threadpoolctl = pytest.importorskip("threadpoolctl")
+    from shoefem.linsolve import serial_openblas
+
+    def openblas_threads():
+        return [i["num_threads"] for i in threadpoolctl.threadpool_info() if i["internal_api"] == "openblas"]
+
+    before = openblas_threads()
+    if not before:
+        pytest.skip("NumPy is not linked to OpenBLAS here")
+    with serial_openblas():
+        assert openblas_threads() == [1] * len(before)
+    assert openblas_threads() == before
