@@ -392,13 +392,19 @@ class AmgCgSolver:
         Rebuild the hierarchy when CG needed more iterations than this.
     max_iterations : int
         CG gives up (error) after this many iterations.
+    recycled : int
+        CG starts from the Galerkin projection of the solution onto the last ``recycled``
+        solutions (0: from zero). The Newton corrections of successive load steps are
+        alike, so the projection already solves much of the first system of a step.
     """
 
     name = "amg-cg"
     keeps_factor = False
 
     def __init__(self, coordinates: np.ndarray, *, rtol: float = 1e-6, rebuild_iterations: int = 40,
-                 max_iterations: int = 2000):
+                 max_iterations: int = 2000, recycled: int = 8):
+        self.recycled = recycled
+        self._solutions: list[np.ndarray] = []
         self.modes = rigid_body_modes(np.asarray(coordinates, dtype=float))
         self.rtol = rtol
         self.rebuild_iterations = rebuild_iterations
@@ -429,15 +435,36 @@ class AmgCgSolver:
         rtol = self.rtol if rtol is None else max(rtol, self.rtol)
         if self._hierarchy is None:
             self._build(matrix)
-        x, count = self._cg(matrix, rhs, rtol)
+        x, count = self._cg(matrix, rhs, rtol, x0=self._galerkin_start(matrix, rhs))
         if count > self.rebuild_iterations:
             self._build(matrix)
             x, more = self._cg(matrix, rhs, rtol, x0=x)
             count += more
+        if self.recycled:
+            self._solutions = (self._solutions + [x])[-self.recycled:]
         self.iterations.append(count)
         LOG.debug("AMG-CG: %d iterations to rtol %.1e, %.1f s", count, rtol, time.perf_counter() - start)
         self.seconds += time.perf_counter() - start
         return x
+
+    def _galerkin_start(self, matrix, rhs):
+        """x0 = W (W^T A W)^-1 W^T b on an orthonormal basis W of the kept solutions: the
+        best start in that span in the energy norm; None (start from zero) without kept
+        solutions or when x0 would leave a larger residual than zero."""
+        if not self._solutions:
+            return None
+        basis, triangle = np.linalg.qr(np.column_stack(self._solutions))
+        keep = np.abs(np.diag(triangle)) > 1e-10 * np.abs(np.diag(triangle)).max()
+        basis = basis[:, keep]
+        image = matrix @ basis
+        reduced = basis.T @ image
+        try:
+            coefficients = np.linalg.solve(0.5 * (reduced + reduced.T), basis.T @ rhs)
+        except np.linalg.LinAlgError:
+            return None
+        if np.linalg.norm(rhs - image @ coefficients) >= np.linalg.norm(rhs):
+            return None
+        return basis @ coefficients
 
     def _cg(self, matrix, rhs, rtol, x0=None):
         counter = [0]

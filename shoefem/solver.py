@@ -71,8 +71,8 @@ class SolverSettings:
     predictor                 True     extrapolate the converged path
     predictor_order           2        degree of the extrapolating polynomial (1 or 2)
     tangent_reuse_ratio       0.05     keep the last tangent (modified Newton) while an
-                                       iteration cut the residual by this factor or more,
-                                       with a factorising linear solver (not amg-cg);
+                                       iteration cut the residual by this factor or more
+                                       (with amg-cg only for a last iteration);
                                        0 assembles a tangent at every iteration
     ========================  =======  ===================================================
     """
@@ -188,18 +188,35 @@ def _tangent_predictor(system, u_last, lam, linear, stats):
     raise _Diverged("the tangent predictor inverts elements")
 
 
-def _newton(system, u, lam, settings, linear, stats, *, tangent_predictor=False, start_residual=None):
+def _newton(system, u, lam, settings, linear, stats, *, tangent_predictor=False, start_residual=None,
+            memory=None):
     """Equilibrium at ``lam`` from ``u`` (whose residual ``start_residual`` may be known):
     (u, iterations, R(u)).
 
     An iteration that cut the relative residual by ``settings.tangent_reuse_ratio`` or more
     lets the next one keep its tangent (modified Newton, which then contracts by about
     that factor again): no assembly, and the factorising linear solver only substitutes.
-    Not with a Krylov solver (amg-cg): there a kept tangent costs a full Krylov solve for
-    a linear instead of a quadratic contraction (40 x 40 x 14 mixed block: 37 Newton
-    iterations and 97 s against 25 and 85 s).
+    With a Krylov solver (amg-cg) a kept tangent costs a whole Krylov solve for a linear
+    instead of a quadratic contraction (kept whenever the ratio allowed, the 40 x 40 x 14
+    mixed block took 37 Newton iterations and 97 s against 25 and 85 s), so there it is
+    kept only when the contraction predicts that this iteration reaches the target, and
+    not right after the predictor: the contraction of that first iteration says little
+    about the next one (80 x 80 x 28 block with a trial cubic predictor, load 0.5: kept after
+    r1 / r0 = 2e-3, the next iteration contracted by 1.6e-2 only and the step needed a third).
+
+    Newton's constant C of r' = C r^2 (relative residuals) sets how accurately each linear
+    solve must be (``_forcing``). From the predictor's residual r0 (a smooth extrapolation
+    error) the first iteration contracts far more than from later iterates, so r1 / r0^2
+    underestimates C for the rest of the step. ``memory`` (a dict kept across the load
+    steps) holds C measured from a later pair of fresh-tangent iterations whose linear
+    error was negligible; later iterations use it. On the 80 x 80 x 28 block, step 2:
+    r0 = 0.44, r1 = 2.2e-3, r2 = 5.6e-6 (relative), so r1 / r0^2 = 0.011 but r2 / r1^2 = 1.15;
+    with the first the second solve was asked for 4.5e-6 (41 CG iterations, 63 s) where
+    2.5e-4 would have given the same r2.
     """
-    reuse_ratio = settings.tangent_reuse_ratio if getattr(linear, "keeps_factor", False) else 0.0
+    memory = {} if memory is None else memory
+    reuse_ratio = settings.tangent_reuse_ratio
+    substitutes = getattr(linear, "keeps_factor", False)
     free = ~system.fixed
     if tangent_predictor:
         u, R = _tangent_predictor(system, u, lam, linear, stats)
@@ -211,6 +228,7 @@ def _newton(system, u, lam, settings, linear, stats, *, tangent_predictor=False,
     fresh = None        # relative residual where the last fresh tangent was assembled
     quadratic = 1.0     # Newton constant C of r' = C r^2 (relative residuals)
     relative = reused = None
+    linear_error = None  # relative residual the last linear solve was allowed to leave
     for iteration in range(settings.max_iterations + 1):
         scale = max(np.linalg.norm(R[system.fixed]), lam * np.linalg.norm(system.external_force), 1e-300)
         norm = _norm_free(R, free)
@@ -226,16 +244,23 @@ def _newton(system, u, lam, settings, linear, stats, *, tangent_predictor=False,
         contraction = None if previous is None else relative / previous
         if fresh is not None and not reused:
             quadratic = min(1.0, relative / fresh ** 2)
-        reused = K is not None and contraction is not None and contraction <= reuse_ratio
+            if linear_error <= 0.1 * relative:   # this residual is Newton's own r' = C r^2
+                memory["quadratic"] = relative / fresh ** 2
+        reused = (K is not None and contraction is not None and contraction <= reuse_ratio
+                  and (substitutes or (iteration >= 2 and contraction * relative <= settings.residual_rtol)))
         if reused:
             expected = contraction * relative
         else:
             _, tangent = _tangent_system(system, u, lam, stats)
             K = _constrain(tangent, system.fixed)
-            fresh, expected = relative, quadratic * relative ** 2
+            # past the predictor's residual, Newton's constant is the one measured before
+            constant = memory.get("quadratic", quadratic) if iteration > 0 else quadratic
+            fresh, expected = relative, constant * relative ** 2
         rhs = -R
         rhs[system.fixed] = 0.0
-        du = _linear_solve(linear, K, rhs, stats, rtol=_forcing(relative, expected, settings))
+        eta = _forcing(relative, expected, settings)
+        linear_error = eta * relative
+        du = _linear_solve(linear, K, rhs, stats, rtol=eta)
         u, R = _line_search(system, u, du, R, lam, settings)
     raise _Diverged(f"no convergence in {settings.max_iterations} iterations")
 
@@ -245,9 +270,9 @@ def _forcing(relative, expected, settings):
     ``relative``.
 
     The iteration reaches at best the relative residual ``expected`` (C r^2 for a fresh
-    tangent, C estimated from the last two fresh iterations, 1 at first; q r for a kept
-    tangent that last contracted by q) and need not go below the target t, so the linear
-    error eta r may be a tenth of max(expected, t): eta = 0.1 max(expected, t) / r.
+    tangent; q r for a kept tangent that last contracted by q) and need not go below the
+    target t, so the linear error eta r may be a tenth of max(expected, t):
+    eta = 0.1 max(expected, t) / r.
     """
     eta = 0.1 * max(expected, settings.residual_rtol) / relative
     return float(np.clip(eta, settings.krylov_rtol, 1e-2))
@@ -330,6 +355,7 @@ def solve_system(system: MechanicalSystem, settings: SolverSettings = SolverSett
     history = [(0.0, u)]
     steps: list[StepResult] = []
     total_iterations = cutbacks = 0
+    memory: dict = {}   # Newton's quadratic constant, measured once and kept across the steps
     bar = tqdm(total=settings.steps, disable=None if progress is None else not progress, desc="load steps")
     try:
         while lam < 1.0 - 1e-12:
@@ -341,8 +367,8 @@ def solve_system(system: MechanicalSystem, settings: SolverSettings = SolverSett
             start, start_residual = _predict(system, history, target) if extrapolate else (u, None)
             try:
                 u_new, iterations, R_new = _newton(system, start, target, settings, linear, stats,
-                                            tangent_predictor=settings.predictor and start is u,
-                                            start_residual=start_residual)
+                                                   tangent_predictor=settings.predictor and start is u,
+                                                   start_residual=start_residual, memory=memory)
             except (_Diverged, InvertedElementError, LinearSolveError) as error:
                 LOG.info("increment %.6g -> %.6g failed (%s); cutting back", lam, target, error)
                 cutbacks += 1

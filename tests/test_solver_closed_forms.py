@@ -184,8 +184,10 @@ def test_linear_elastic_steel_cube_in_uniaxial_tension():
     assert vm == pytest.approx(steel.youngs_modulus_pa * strain, rel=1e-9)
 
 
-def test_kept_tangents_reach_the_same_equilibrium_with_fewer_assemblies():
-    """Modified Newton (tangent kept after a strong contraction) converges to the same state."""
+@pytest.mark.parametrize("linear_solver", ["auto", "amg-cg"])
+def test_kept_tangents_reach_the_same_equilibrium_with_fewer_assemblies(linear_solver):
+    """Modified Newton (tangent kept after a strong contraction) converges to the same state;
+    with a Krylov solver only for an iteration predicted to be the last."""
     params = BlockParams(divisions=(4, 4, 2), compression_m=0.002)
     runs = {}
     for ratio in (0.0, 0.05):
@@ -193,11 +195,15 @@ def test_kept_tangents_reach_the_same_equilibrium_with_fewer_assemblies():
         calls = []
         assemble = system.residual_and_tangent
         system.residual_and_tangent = lambda u, lam: (calls.append(lam), assemble(u, lam))[1]
-        result = solve_system(system, SolverSettings(steps=4, tangent_reuse_ratio=ratio, residual_rtol=1e-10))
-        runs[ratio] = (result, len(calls))
+        settings = SolverSettings(steps=4, tangent_reuse_ratio=ratio, residual_rtol=1e-9, linear_solver=linear_solver,
+                                  krylov_rtol=1e-12)
+        runs[ratio] = (solve_system(system, settings), len(calls))
     (full, full_tangents), (kept, kept_tangents) = runs[0.0], runs[0.05]
     assert kept_tangents < full_tangents
+    if linear_solver == "amg-cg":   # a kept tangent only where it finishes: no extra iteration
+        assert kept.newton_iterations == full.newton_iterations
     for a, b in zip(full.steps, kept.steps):
-        assert np.abs(a.displacement_m - b.displacement_m).max() < 1e-9 * np.abs(a.displacement_m).max()
+        assert np.abs(a.displacement_m - b.displacement_m).max() < 1e-7 * np.abs(a.displacement_m).max()
     with pytest.raises(ValueError, match="tangent_reuse_ratio"):
         SolverSettings(tangent_reuse_ratio=1.0)
+

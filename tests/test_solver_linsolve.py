@@ -147,3 +147,22 @@ def test_openblas_runs_serially_inside_the_solvers():
     with serial_openblas():
         assert openblas_threads() == [1] * len(before)
     assert openblas_threads() == before
+
+
+def test_amg_cg_starts_from_the_projection_on_earlier_solutions():
+    system = build_block_system(BlockParams(divisions=(12, 12, 6)))
+    _, K = system.residual_and_tangent(np.zeros(system.n_dofs), 0.0)
+    K = _constrain(K, system.fixed)
+    rng = np.random.default_rng(5)
+    first, second = (rng.standard_normal(system.n_dofs) * ~system.fixed for _ in range(2))
+    solver, cold = (make_linear_solver("amg-cg", n_dofs=K.shape[0], coordinates=system.coordinates, krylov_rtol=1e-9)
+                    for _ in range(2))
+    cold.recycled = 0
+    mixed = 2.0 * first - 0.5 * second   # in the span of the two kept solutions
+    for s in (solver, cold):
+        for rhs in (first, second, mixed):
+            x = s.solve(K, rhs)
+            assert np.linalg.norm(K @ x - rhs) < 1e-8 * np.linalg.norm(rhs)
+    assert cold.iterations[-1] > 5
+    assert solver.iterations[-1] <= 2
+    assert len(solver._solutions) == 3 and not cold._solutions
