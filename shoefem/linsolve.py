@@ -64,7 +64,7 @@ def serial_openblas():
     Between its calls OpenBLAS's threads spin on the cores that MKL PARDISO's OpenMP
     threads and the element-kernel threads need. On the 32 x 32 x 16 block (2-core machine)
     a PARDISO substitution inside CG took 0.118 s on average with OpenBLAS on two threads
-    and 0.078 s on one, and the whole solve 23.0 s against 19.1 s. MKL keeps its threads.
+    and 0.078 s on one; the run took 23.0 s against 20.0 s. MKL keeps its threads.
     """
     try:
         from threadpoolctl import ThreadpoolController

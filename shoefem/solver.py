@@ -211,8 +211,9 @@ def _newton(system, u, lam, settings, linear, stats, *, tangent_predictor=False,
     steps) holds C measured from a later pair of fresh-tangent iterations whose linear
     error was negligible; later iterations use it. On the 80 x 80 x 28 block, step 2:
     r0 = 0.44, r1 = 2.2e-3, r2 = 5.6e-6 (relative), so r1 / r0^2 = 0.011 but r2 / r1^2 = 1.15;
-    with the first the second solve was asked for 4.5e-6 (41 CG iterations, 63 s) where
-    2.5e-4 would have given the same r2.
+    with the first the second solve was asked for 4.5e-6 (41 CG iterations, 63 s), with the
+    carried C for 7.2e-5 (32 iterations, 29 s), for about the same r2 (1.2e-5 against
+    9.1e-6 N; a third iteration was needed either way).
     """
     memory = {} if memory is None else memory
     reuse_ratio = settings.tangent_reuse_ratio
