@@ -60,13 +60,18 @@ def kernel_threads() -> int:
 _POOL: dict[int, ThreadPoolExecutor] = {}
 
 
+def thread_pool(threads: int) -> ThreadPoolExecutor:
+    """The process's shared pool of ``threads`` worker threads (kernels, sparse products)."""
+    if threads not in _POOL:
+        _POOL[threads] = ThreadPoolExecutor(threads, thread_name_prefix="shoefem-kernel")
+    return _POOL[threads]
+
+
 def _map_chunks(function, chunks):
     threads = min(kernel_threads(), len(chunks))
     if threads == 1:
         return [function(chunk) for chunk in chunks]
-    if threads not in _POOL:
-        _POOL[threads] = ThreadPoolExecutor(threads, thread_name_prefix="shoefem-kernel")
-    return list(_POOL[threads].map(function, chunks))
+    return list(thread_pool(threads).map(function, chunks))
 
 
 class InvertedElementError(ArithmeticError):

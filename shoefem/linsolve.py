@@ -379,6 +379,62 @@ def rigid_body_modes(coordinates: np.ndarray) -> np.ndarray:
     return modes.reshape(3 * n, 6)
 
 
+class _RowBlocks:
+    """A CSR matrix cut into row blocks whose products run in parallel threads (SciPy's
+    CSR product releases the GIL: the 40 x 40 x 14 tangent 7.8 ms on one thread, 3.5 ms
+    on two)."""
+
+    def __init__(self, matrix: sp.csr_matrix, threads: int):
+        A = sp.csr_matrix(matrix)
+        n = A.shape[0]
+        cuts = [0] + [n * i // threads for i in range(1, threads)] + [n]
+        self.blocks = [A[a:b] for a, b in zip(cuts[:-1], cuts[1:]) if b > a]
+        self.shape = A.shape
+
+    def __matmul__(self, x):
+        if len(self.blocks) == 1:
+            return self.blocks[0] @ x
+        from shoefem.kernels import thread_pool
+
+        return np.concatenate(list(thread_pool(len(self.blocks)).map(lambda block: block @ x, self.blocks)))
+
+
+class _Chebyshev:
+    """Chebyshev polynomial smoother on D^-1 A (D the diagonal), degree ``degree``, aimed at
+    the eigenvalues in [lambda_max / ratio, lambda_max]; the same polynomial before and after
+    keeps the V-cycle symmetric. Its products run on threads (:class:`_RowBlocks`): on eight
+    Newton tangents of the 40 x 40 x 14 mixed block (2 threads, idle machine) degree 3 took
+    6.7 s of CG with 86 iterations in all against 13.0 s and 111 for two block Gauss-Seidel
+    sweeps each side (V-cycle 0.067 s against 0.105 s); degree 2 8.9 s, degree 4 6.8 s."""
+
+    def __init__(self, matrix: sp.csr_matrix, *, degree: int = 3, ratio: float = 30.0, threads: int = 1):
+        A = sp.csr_matrix(matrix)
+        diagonal = A.diagonal()
+        if np.any(diagonal <= 0.0):
+            raise ValueError("Chebyshev smoothing needs a positive diagonal")
+        self.inverse_diagonal = 1.0 / diagonal
+        self.product = _RowBlocks(A, threads)
+        root = np.sqrt(self.inverse_diagonal)
+        scaled = spla.LinearOperator(A.shape, matvec=lambda v: root * (self.product @ (root * v)), dtype=np.float64)
+        largest = float(spla.eigsh(scaled, k=1, which="LA", tol=1e-2, maxiter=200, return_eigenvectors=False)[0])
+        upper = 1.1 * largest
+        lower = upper / ratio
+        self.theta, self.delta, self.degree = 0.5 * (upper + lower), 0.5 * (upper - lower), degree
+
+    def __call__(self, A, x, b):
+        """One application, x updated in place (PyAMG's smoother interface)."""
+        residual = b - self.product @ x
+        step = self.inverse_diagonal * residual / self.theta
+        x += step
+        rho_old = self.delta / self.theta
+        for _ in range(self.degree - 1):
+            residual -= self.product @ step
+            rho = 1.0 / (2.0 * self.theta / self.delta - rho_old)
+            step = rho * rho_old * step + (2.0 * rho / self.delta) * (self.inverse_diagonal * residual)
+            x += step
+            rho_old = rho
+
+
 class AmgCgSolver:
     """CG preconditioned by smoothed-aggregation AMG with rigid-body near-null space.
 
@@ -421,12 +477,19 @@ class AmgCgSolver:
         self._hierarchy = pyamg.smoothed_aggregation_solver(
             bsr, B=self.modes, symmetry="symmetric", strength=("symmetric", {"theta": 0.0}),
             smooth=("jacobi", {"omega": 4.0 / 3.0, "degree": 1}), max_coarse=500, coarse_solver="splu",
-            # two forward sweeps before, two backward after: the V-cycle stays symmetric
-            # (CG needs that). On eight Newton tangents of the 40 x 40 x 14 mixed block
-            # (idle machine) this took 14.5 s with 7-33 CG iterations per solve, one sweep
-            # each side 17.9 s (12-54), three 15.8 s, two symmetric sweeps each side 21.1 s
+            # coarse levels: two forward sweeps before, two backward after (the V-cycle stays
+            # symmetric, CG needs that). On eight Newton tangents of the 40 x 40 x 14 mixed
+            # block (idle machine, all levels) this took 14.5 s with 7-33 CG iterations per
+            # solve, one sweep each side 17.9 s (12-54), three 15.8 s, two symmetric 21.1 s
             presmoother=("block_gauss_seidel", {"sweep": "forward", "iterations": 2}),
             postsmoother=("block_gauss_seidel", {"sweep": "backward", "iterations": 2}))
+        from shoefem.kernels import kernel_threads
+
+        fine = self._hierarchy.levels[0]
+        try:   # the fine level, where nearly all the work is: threaded Chebyshev
+            fine.presmoother = fine.postsmoother = _Chebyshev(fine.A.tocsr(), threads=kernel_threads())
+        except (ValueError, spla.ArpackNoConvergence) as error:
+            LOG.info("AMG keeps Gauss-Seidel on the fine level (%s)", error)
         LOG.debug("AMG hierarchy %s built in %.1f s", [level.A.shape[0] for level in self._hierarchy.levels],
                   time.perf_counter() - start)
 
@@ -472,9 +535,13 @@ class AmgCgSolver:
         def count(_):
             counter[0] += 1
 
+        from shoefem.kernels import kernel_threads
+
         preconditioner = self._hierarchy.aspreconditioner(cycle="V")
+        product = _RowBlocks(matrix, kernel_threads())
+        operator = spla.LinearOperator(matrix.shape, matvec=lambda v: product @ v, dtype=np.float64)
         atol = rtol * float(np.linalg.norm(rhs))  # relative to rhs also when restarting from x0
-        x, info = spla.cg(matrix, rhs, x0=x0, rtol=0.0, atol=atol, maxiter=self.max_iterations,
+        x, info = spla.cg(operator, rhs, x0=x0, rtol=0.0, atol=atol, maxiter=self.max_iterations,
                           M=preconditioner, callback=count)
         if info != 0 or not np.all(np.isfinite(x)):
             raise LinearSolveError(f"AMG-preconditioned CG did not converge in {counter[0]} iterations")
