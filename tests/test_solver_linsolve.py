@@ -166,3 +166,32 @@ def test_amg_cg_starts_from_the_projection_on_earlier_solutions():
     assert cold.iterations[-1] > 5
     assert solver.iterations[-1] <= 2
     assert len(solver._solutions) == 3 and not cold._solutions
+
+
+def test_threaded_products_and_the_chebyshev_smoother():
+    from shoefem.linsolve import _Chebyshev, _RowBlocks
+
+    system = build_block_system(BlockParams(divisions=(8, 8, 4)))
+    _, K = system.residual_and_tangent(np.zeros(system.n_dofs), 0.0)
+    K = _constrain(K, system.fixed)
+    rng = np.random.default_rng(3)
+    x = rng.standard_normal(K.shape[0])
+    for threads in (1, 2, 3):
+        assert np.allclose(_RowBlocks(K, threads) @ x, K @ x, rtol=1e-14, atol=0.0)
+    smoother = _Chebyshev(K, threads=2)
+
+    def apply(b, x0=None):
+        out = np.zeros_like(b) if x0 is None else x0.copy()
+        smoother(K, out, b)
+        return out
+
+    u, v = rng.standard_normal((2, K.shape[0]))
+    assert u @ apply(v) == pytest.approx(v @ apply(u), rel=1e-10)   # symmetric: fit for CG
+    # a smoother: one application removes most of a rough (random) error's energy
+    # (0.13 of it is left on this block)
+    exact = rng.standard_normal(K.shape[0])
+    b = K @ exact
+    error = apply(b) - exact
+    assert error @ K @ error < 0.3 * (exact @ K @ exact)
+    with pytest.raises(ValueError, match="positive diagonal"):
+        _Chebyshev(-K)
