@@ -401,7 +401,8 @@ class _RowBlocks:
 
 class _Chebyshev:
     """Chebyshev polynomial smoother on D^-1 A (D the diagonal), degree ``degree``, aimed at
-    the eigenvalues in [lambda_max / ratio, lambda_max]; the same polynomial before and after
+    the eigenvalues in [lambda_max / ratio, lambda_max], lambda_max 1.1 times a Lanczos
+    estimate of the largest eigenvalue; the same polynomial before and after
     keeps the V-cycle symmetric. Its products run on threads (:class:`_RowBlocks`): on eight
     Newton tangents of the 40 x 40 x 14 mixed block (2 threads, idle machine) degree 3 took
     6.7 s of CG with 86 iterations in all against 13.0 s and 111 for two block Gauss-Seidel
@@ -485,9 +486,9 @@ class AmgCgSolver:
             postsmoother=("block_gauss_seidel", {"sweep": "backward", "iterations": 2}))
         from shoefem.kernels import kernel_threads
 
-        fine = self._hierarchy.levels[0]
+        fine, threads = self._hierarchy.levels[0], kernel_threads()
         try:   # the fine level, where nearly all the work is: threaded Chebyshev
-            fine.presmoother = fine.postsmoother = _Chebyshev(fine.A.tocsr(), threads=kernel_threads())
+            fine.presmoother = fine.postsmoother = _Chebyshev(fine.A.tocsr(), threads=threads)
         except (ValueError, spla.ArpackNoConvergence) as error:
             LOG.info("AMG keeps Gauss-Seidel on the fine level (%s)", error)
         LOG.debug("AMG hierarchy %s built in %.1f s", [level.A.shape[0] for level in self._hierarchy.levels],
