@@ -382,13 +382,14 @@ def rigid_body_modes(coordinates: np.ndarray) -> np.ndarray:
 class _RowBlocks:
     """A CSR matrix cut into row blocks whose products run in parallel threads (SciPy's
     CSR product releases the GIL: the 40 x 40 x 14 tangent 7.8 ms on one thread, 3.5 ms
-    on two)."""
+    on two). The blocks are copies (SciPy copies a small slice of a large array); one
+    thread keeps the matrix itself, so Dask workers (one thread each) copy nothing."""
 
     def __init__(self, matrix: sp.csr_matrix, threads: int):
         A = sp.csr_matrix(matrix)
         n = A.shape[0]
         cuts = [0] + [n * i // threads for i in range(1, threads)] + [n]
-        self.blocks = [A[a:b] for a, b in zip(cuts[:-1], cuts[1:]) if b > a]
+        self.blocks = [A] if threads <= 1 else [A[a:b] for a, b in zip(cuts[:-1], cuts[1:]) if b > a]
         self.shape = A.shape
 
     def __matmul__(self, x):

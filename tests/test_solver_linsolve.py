@@ -178,6 +178,7 @@ def test_threaded_products_and_the_chebyshev_smoother():
     x = rng.standard_normal(K.shape[0])
     for threads in (1, 2, 3):
         assert np.allclose(_RowBlocks(K, threads) @ x, K @ x, rtol=1e-14, atol=0.0)
+    assert np.shares_memory(_RowBlocks(K, 1).blocks[0].data, K.data)   # one thread: no copy
     smoother = _Chebyshev(K, threads=2)
 
     def apply(b, x0=None):
