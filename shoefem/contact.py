@@ -300,6 +300,35 @@ class SurfaceContact:
         return self.master.assemble(kin, law.force[active], law.stiffness[active],
                                     self.slaves.dofs[active], self.n_dofs, active)
 
+    def pattern_hint(self):
+        """(rows, cols) of Jacobian entries this term may create beyond the slaves' own
+        3 x 3 blocks (a meshed rail's slave-master couplings near each slave that lies
+        over the rail face), or None."""
+        candidates = getattr(self.master, "coupling_candidates", None)
+        if candidates is None:
+            return None
+        over = self._kinematics(np.zeros(self.n_dofs), 0.0).inside
+        return candidates(self.slaves.coords_m[over, :2], self.slaves.dofs[over])
+
+    def load_rate(self, u: np.ndarray, load_factor: float, jacobian) -> np.ndarray:
+        """Explicit dr/dlam (n_dofs,), N: a rigid rail moves by ``t = lam d`` and the law
+        sees only y = x - t, so dr/dlam = -J v with v = d on every slave's DOFs (J =
+        ``jacobian``, this term's dr/du at ``u``); zero for a meshed rail, which moves
+        through its Dirichlet condition instead."""
+        rate = getattr(self.master, "translation_rate_m", None)
+        if rate is None:
+            return np.zeros(self.n_dofs)
+        v = np.zeros(self.n_dofs)
+        v[self.slaves.dofs] = rate
+        return -(jacobian @ v)
+
+    def force_weights(self, component: int = 2) -> np.ndarray:
+        """w (n_dofs,) with w . r = the ``component`` of the total contact force on the
+        lining, N (r: this term's residual, ``-f`` on the slaves)."""
+        w = np.zeros(self.n_dofs)
+        w[self.slaves.dofs[:, component]] = -1.0
+        return w
+
     def signature(self, u: np.ndarray, load_factor: float) -> bytes:
         """The open/stick/slip state of every slave at ``u``: a tangent assembled where it
         was different does not describe the contact here (the engine does not keep it)."""

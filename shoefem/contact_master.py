@@ -97,6 +97,11 @@ class RigidMaster:
         shift = np.array([0.0, 0.0, load_factor * self.rail_displacement_m])
         return shift if self.drive_dofs is None else shift + u[list(self.drive_dofs)]
 
+    @property
+    def translation_rate_m(self) -> np.ndarray:
+        """d t / d load_factor (3,), m: the rail's motion per unit load factor."""
+        return np.array([0.0, 0.0, self.rail_displacement_m])
+
     def kinematics(self, x_m: np.ndarray, u: np.ndarray, load_factor: float) -> MasterKinematics:
         y = x_m - self.translation_m(u, load_factor)
         projection = self.surface.project(y)
@@ -172,6 +177,18 @@ class MeshedMaster:
             raise ValueError(f"the meshed rail face is {distance:.3e} m off its analytic "
                              f"shape (tolerance {tolerance_m:.1e} m): wrong shape or placement")
         self._tree = cKDTree(self.coords_m[self.quads][:, :, :2].mean(axis=1))
+
+    def coupling_candidates(self, point_xy: np.ndarray, slave_dofs: np.ndarray, k: int = 9):
+        """(rows, cols) of the Jacobian entries that slaves at ``point_xy`` (n, 2) with
+        DOFs ``slave_dofs`` (n, 3) get on the ``k`` facets nearest to them: the
+        couplings a slave sliding over its neighbourhood creates, to lay out the
+        tangent's sparsity pattern once (a pattern that grows makes PARDISO re-analyse)."""
+        k = min(k, len(self.quads))
+        facets = self._tree.query(point_xy, k=k)[1].reshape(len(point_xy), k)
+        master = self.dofs[self.quads[facets]].reshape(len(point_xy), k, 12)
+        dofs = np.concatenate([np.repeat(slave_dofs[:, None, :], k, axis=1), master], axis=2)   # (n, k, 15)
+        rows = np.repeat(dofs[..., :, None], 15, axis=3)
+        return rows.ravel(), np.swapaxes(rows, 2, 3).ravel()
 
     def _candidates(self, point_xy: np.ndarray, k: int):
         """Try the ``k`` facets with the nearest centroids: facet, xi, inside."""

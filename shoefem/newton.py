@@ -57,7 +57,7 @@ LOG = logging.getLogger(__name__)
 
 PREDICTORS = ("auto", "extrapolate", "tangent", "none")
 
-__all__ = ["SolverSettings", "IterationLog", "IterationRecord", "Diverged", "solve_equilibrium"]
+__all__ = ["SolverSettings", "IterationLog", "IterationRecord", "Diverged", "ForceConstraint", "solve_equilibrium"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -130,7 +130,7 @@ class Diverged(Exception):
 class IterationRecord(NamedTuple):
     load_factor: float
     iteration: int
-    residual_n: float        #: ||R_free|| at the start of the iteration, N
+    residual_n: float        #: ||R_free|| (with the force error of force control) at the start, N
     target_n: float          #: the convergence target, N
     tangent_kept: bool       #: the step used the previous tangent
     step_length: float       #: alpha of the line search (nan for the last record)
@@ -162,13 +162,33 @@ def _norm(vector) -> float:
     return float(np.sqrt(np.einsum("i,i->", vector, vector)))
 
 
-def _assemble(ctx: _Context, u, lam):
-    """R(u) and the tangent K (unconstrained), timed and counted in the log."""
+class ForceConstraint(NamedTuple):
+    """Force control as an equation of Newton's system: the load factor becomes an
+    unknown and F(u, lam) = ``weights`` . r_term(u, lam) = ``target_n`` is solved with
+    the equilibrium (``term`` is one of the system's terms, e.g. the contact, whose
+    ``weights`` pick the controlled force; see :func:`solve_equilibrium`)."""
+
+    term: object
+    weights: np.ndarray
+    target_n: float
+    tolerance_n: float
+
+
+def _residual(ctx: _Context, u, lam, constraint=None):
+    """(R, force scale, F): F the controlled force of ``constraint`` (None without)."""
+    if constraint is None:
+        return ctx.system.residual(u, lam, with_scale=True) + (None,)
+    R, scale, parts = ctx.system.residual(u, lam, with_scale=True, parts=True)
+    return R, scale, float(constraint.weights @ parts[ctx.system.terms.index(constraint.term)])
+
+
+def _assemble(ctx: _Context, u, lam, parts=False):
+    """R(u) and the tangent K (unconstrained) (and the terms' parts), timed and counted."""
     start = time.perf_counter()
-    R, K = ctx.system.residual_and_tangent(u, lam)
+    out = ctx.system.residual_and_tangent(u, lam, parts=parts)
     ctx.log.assembly_s += time.perf_counter() - start
     ctx.log.tangents += 1
-    return R, K
+    return out
 
 
 def _linear_solve(ctx: _Context, K, rhs, rtol=None):
@@ -201,68 +221,106 @@ def _tangent_start(ctx: _Context, u_last, lam):
         trial = u_last + alpha * du
         trial[system.fixed] = system.prescribed(lam)[system.fixed]
         try:
-            return trial, system.residual(trial, lam, with_scale=True)
+            return trial, _residual(ctx, trial, lam)
         except InvertedElementError:
             continue
     raise Diverged("the tangent predictor inverts elements")
 
 
-def _line_search(ctx: _Context, u, du, R, lam):
-    """(u + alpha du, (R, scale) there, alpha): the first alpha of 1, 1/2, 1/4, ... that
-    passes the Armijo test (module docstring); else the trial with the smallest residual,
-    with a warning when even that raised the residual."""
+def _merit(R, free, constraint) -> float:
+    """||R_free||^2, plus (F - F_target)^2 under force control (both in N^2)."""
+    merit = _norm(R[0][free]) ** 2
+    return merit if constraint is None else merit + (R[2] - constraint.target_n) ** 2
+
+
+def _line_search(ctx: _Context, u, du, R, lam, dlam=0.0, constraint=None, predictor=False):
+    """(u + alpha du, (R, scale, F) there, alpha, lam + alpha dlam): the first alpha of 1,
+    1/2, 1/4, ... that passes the Armijo test (module docstring); else the trial with the
+    smallest residual, with a warning when even that raised the residual. A ``predictor``
+    step (the first of a force increment, from equilibrium) takes the first alpha that
+    inverts no element: its merit starts at the force increment alone."""
     system, settings = ctx.system, ctx.settings
     free = ~system.fixed
-    merit0 = _norm(R[0][free]) ** 2
+    merit0 = _merit(R, free, constraint)
     alpha, best = 1.0, None
     for _ in range(settings.line_search_halvings + 1):
-        trial = u + alpha * du
+        trial, lam_trial = u + alpha * du, lam + alpha * dlam
         try:
-            R_trial = system.residual(trial, lam, with_scale=True)
-            merit = _norm(R_trial[0][free]) ** 2
+            R_trial = _residual(ctx, trial, lam_trial, constraint)
+            merit = _merit(R_trial, free, constraint)
         except InvertedElementError:
             merit = np.inf
-        if merit <= (1.0 - 2.0 * settings.armijo_c * alpha) * merit0:
-            return trial, R_trial, alpha
+        if merit <= (1.0 - 2.0 * settings.armijo_c * alpha) * merit0 or (predictor and np.isfinite(merit)):
+            return trial, R_trial, alpha, lam_trial
         if np.isfinite(merit) and (best is None or merit < best[0]):
-            best = (merit, trial, R_trial, alpha)
+            best = (merit, trial, R_trial, alpha, lam_trial)
         alpha *= 0.5
     if best is None:
         raise Diverged("inverted elements (det F <= 0) along the whole line search")
-    merit, trial, R_trial, alpha = best
+    merit, trial, R_trial, alpha, lam_trial = best
     ctx.log.insufficient += 1
     (LOG.warning if merit > merit0 else LOG.debug)(
         "load factor %.6g: no step length decreased the residual sufficiently; took alpha = %.3g, "
         "residual x %.3g", lam, alpha, np.sqrt(merit / merit0))
-    return trial, R_trial, alpha
+    return trial, R_trial, alpha, lam_trial
 
 
-def _newton(ctx: _Context, u, lam, *, tangent_start=False, start_residual=None, memory=None):
-    """Equilibrium at ``lam`` from ``u``: (u, iterations, R(u)). See the module docstring;
-    ``memory`` (a dict kept across load steps) carries Newton's constant C."""
+class _Border(NamedTuple):
+    """The force-control row and column of a tangent: K du + b dlam = -R,
+    g . du + c dlam = -(F - F_target), with x2 = K^-1 b."""
+
+    g: np.ndarray
+    c: float
+    x2: np.ndarray
+
+
+def _border(ctx: _Context, u, lam, K_full, parts, K, constraint, eta) -> _Border:
+    """b = dR_free/dlam (prescribed DOFs following lam), g = dF/du_free and
+    c = dF/dlam (likewise), and x2 = K^-1 b."""
+    system = ctx.system
+    fixed, p = system.fixed, system.prescribed_rate
+    b = system.load_rate(u, lam, K_full, parts)
+    b[fixed] = 0.0
+    index = system.terms.index(constraint.term)
+    r_term, J_term = parts[index]
+    dF = J_term.T @ constraint.weights
+    rate = constraint.term.load_rate(u, lam, J_term) if hasattr(constraint.term, "load_rate") else 0.0
+    c = float(constraint.weights @ rate + dF[fixed] @ p[fixed])
+    dF[fixed] = 0.0
+    return _Border(dF, c, _linear_solve(ctx, K, b, rtol=eta))
+
+
+def _newton(ctx: _Context, u, lam, *, tangent_start=False, start_residual=None, memory=None, constraint=None):
+    """Equilibrium at ``lam`` from ``u``: (u, lam, iterations, R(u)). See the module
+    docstring; ``memory`` (a dict kept across load steps) carries Newton's constant C.
+    With a :class:`ForceConstraint` the load factor is an unknown too (``lam`` is its
+    start) and the controlled force converges to its target with the residual."""
     system, settings, linear = ctx.system, ctx.settings, ctx.linear
     memory = {} if memory is None else memory
     substitutes = getattr(linear, "keeps_factor", False)
-    free = ~system.fixed
-    if tangent_start:
+    free, fixed = ~system.fixed, system.fixed
+    if tangent_start and constraint is None:
         u, R = _tangent_start(ctx, u, lam)
     else:
         u = u.copy()
-        u[system.fixed] = system.prescribed(lam)[system.fixed]
-        R = system.residual(u, lam, with_scale=True) if start_residual is None else start_residual
-    K = fresh = relative = linear_error = signature = None
+        u[fixed] = system.prescribed(lam)[fixed]
+        R = _residual(ctx, u, lam, constraint) if start_residual is None else start_residual
+    K = fresh = relative = linear_error = signature = border = None
     quadratic, reused, alpha = 1.0, False, float("nan")
-    first = int(tangent_start)   # the tangent start counts as an iteration
+    first = int(tangent_start and constraint is None)   # the tangent start counts as an iteration
     for iteration in range(first, settings.max_iterations + 1):
-        (R_vector, scale), norm = R, _norm(R[0][free])
+        R_vector, scale, force = R
+        residual_norm, norm = _norm(R_vector[free]), np.sqrt(_merit(R, free, constraint))
         target = settings.residual_rtol * scale
         ctx.log.add(lam, iteration, norm, target, reused, alpha)
-        LOG.debug("load factor %.6g, iteration %d: |R_free| = %.3e N (target %.3e N)%s",
-                  lam, iteration, norm, target, " (tangent kept)" if reused else "")
+        LOG.debug("load factor %.6g, iteration %d: |R_free| = %.3e N (target %.3e N)%s%s", lam, iteration,
+                  residual_norm, target, " (tangent kept)" if reused else "",
+                  "" if constraint is None else f", force error {force - constraint.target_n:.3e} N")
         if not np.isfinite(norm):
             raise Diverged("non-finite residual")
-        if norm <= target:
-            return u, iteration, R_vector
+        if residual_norm <= target and (constraint is None
+                                        or abs(force - constraint.target_n) <= constraint.tolerance_n):
+            return u, lam, iteration, R_vector
         if iteration == settings.max_iterations:
             break
         previous, relative = relative, norm / scale
@@ -277,33 +335,48 @@ def _newton(ctx: _Context, u, lam, *, tangent_start=False, start_residual=None, 
         if reused:
             expected = contraction * relative
         else:
-            K = _constrain(_assemble(ctx, u, lam)[1], system.fixed)
-            signature = system.signature(u, lam)
             constant = memory.get("quadratic", quadratic) if iteration > first else quadratic
             fresh, expected = relative, constant * relative ** 2
-        rhs = -R_vector
-        rhs[system.fixed] = 0.0
         eta = forcing(relative, expected, settings)
+        if not reused:
+            assembled = _assemble(ctx, u, lam, parts=constraint is not None)
+            K = _constrain(assembled[1], fixed)
+            signature = system.signature(u, lam)
+            if constraint is not None:
+                border = _border(ctx, u, lam, assembled[1], assembled[2], K, constraint, eta)
+        rhs = -R_vector
+        rhs[fixed] = 0.0
         linear_error = eta * relative
         du = _linear_solve(ctx, K, rhs, rtol=eta)
-        u, R, alpha = _line_search(ctx, u, du, R, lam)
+        dlam = 0.0
+        if constraint is not None:
+            stiffness = border.c - border.g @ border.x2
+            if not stiffness > 0.0:
+                raise Diverged(f"force control: the controlled force does not grow with the load factor "
+                               f"(dF/dlam = {stiffness:.3g} N); no contact?")
+            dlam = (constraint.target_n - force - border.g @ du) / stiffness
+            du = du - dlam * border.x2
+            du[fixed] = dlam * system.prescribed_rate[fixed]
+        u, R, alpha, lam = _line_search(ctx, u, du, R, lam, dlam, constraint,
+                                        predictor=constraint is not None and tangent_start and iteration == 0)
     raise Diverged(f"no convergence in {settings.max_iterations} iterations")
 
 
-def solve_equilibrium(ctx: _Context, u, lam, **newton_options):
-    """Newton at ``lam``, then the terms' augmentation hooks and re-solves while any term
-    asks for one: (u, iterations, R(u))."""
-    u, iterations, R = _newton(ctx, u, lam, **newton_options)
+def solve_equilibrium(ctx: _Context, u, lam, *, constraint=None, **newton_options):
+    """Newton at ``lam`` (with a :class:`ForceConstraint`: at the load factor where the
+    controlled force is its target, ``lam`` the start), then the terms' augmentation hooks
+    and re-solves while any term asks for one: (u, lam, iterations, R(u))."""
+    u, lam, iterations, R = _newton(ctx, u, lam, constraint=constraint, **newton_options)
     hooks = [term.augment for term in ctx.system.terms if hasattr(term, "augment")]
     while any([hook(u, lam) for hook in hooks]):
-        u, more, R = _newton(ctx, u, lam, memory=newton_options.get("memory"))
+        u, lam, more, R = _newton(ctx, u, lam, memory=newton_options.get("memory"), constraint=constraint)
         iterations += more
-    return u, iterations, R
+    return u, lam, iterations, R
 
 
 def predict(system, history, lam_next):
-    """Start of the next increment and its (residual, force scale): the converged path
-    extrapolated (Lagrange polynomial through the last two or three states), else the
+    """Start of the next increment and its (residual, force scale, None): the converged
+    path extrapolated (Lagrange polynomial through the last two or three states), else the
     last state (None)."""
     lams = [lam for lam, _ in history]
     guess = np.zeros_like(history[-1][1])
@@ -312,7 +385,7 @@ def predict(system, history, lam_next):
         guess += weight * u_j
     guess[system.fixed] = system.prescribed(lam_next)[system.fixed]
     try:
-        return guess, system.residual(guess, lam_next, with_scale=True)
+        return guess, system.residual(guess, lam_next, with_scale=True) + (None,)
     except InvertedElementError:
         return history[-1][1], None
 

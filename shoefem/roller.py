@@ -13,10 +13,11 @@ force on the lining (equal, at equilibrium, to the hub's reaction).
 
 The solve is :func:`shoefem.solver.solve_system`, the one engine of every static solve
 (:class:`~shoefem.solver.LoadSteps` for the stepping and its displacement / force
-controllers, :class:`~shoefem.newton.SolverSettings` for Newton): force control ends
-*exactly* at the target force (a force-loaded rail would float at first touch), as
-displacement control with a regula-falsi search of the approach. With friction the
-tangent is not symmetric and goes to an LU solver.
+controllers, :class:`~shoefem.newton.SolverSettings` for Newton): force control steps
+the contact force once the rail touches, the approach being an unknown of Newton's
+system (the contact term's ``load_rate`` for a rigid rail, the rail base's Dirichlet
+condition for a meshed one), and ends at the target force. With friction the tangent is
+not symmetric and goes to an LU solver.
 """
 
 from __future__ import annotations
@@ -160,7 +161,8 @@ def solve_roller(model: RollerModel, load: LoadSteps = LoadSteps(),
         return float(contact.compute_result(u, approach).total_force_n[2])
 
     try:
-        solve = solve_system(model.system, settings, load, measure=measure, on_commit=states.record,
+        solve = solve_system(model.system, settings, load, controlled=(contact, contact.force_weights(2)),
+                             measure=measure, on_commit=states.record,
                              symmetric=contact.symmetric, end=load.approach_m, progress=progress)
     except SolveError as error:
         raise SolveError(f"{error} (the load factor is the approach in m)", states.result(error.result)) from None

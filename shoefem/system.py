@@ -35,8 +35,10 @@ class ResidualTerm(Protocol):
     the load factor like every other part of the residual.
 
     A term may also have ``augment(u, load_factor) -> bool`` (called by the Newton engine
-    after convergence; True asks for another solve, e.g. augmented-Lagrangian updates)
-    and ``symmetric`` (False when its Jacobian is not symmetric, e.g. friction).
+    after convergence; True asks for another solve, e.g. augmented-Lagrangian updates),
+    ``symmetric`` (False when its Jacobian is not symmetric, e.g. friction) and
+    ``load_rate(u, load_factor, jacobian) -> dr/dlam`` when it depends on the load factor
+    explicitly (a rigid rail moved by it; needed by force control).
     """
 
     def evaluate(self, u: np.ndarray, load_factor: float) -> tuple[np.ndarray, sp.spmatrix]:
@@ -148,7 +150,7 @@ class MechanicalSystem:
         if len(set(names)) != len(names):
             raise ValueError(f"body names must be unique, got {names}")
         self.bodies = list(bodies)
-        self.terms = list(terms)
+        self.terms: list = []
         counts = [body.mesh.nvertices for body in bodies]
         self.node_offset = dict(zip(names, np.concatenate([[0], np.cumsum(counts)[:-1]]).tolist()))
         self.n_nodes = int(sum(counts))
@@ -176,6 +178,8 @@ class MechanicalSystem:
         self.external_force = np.zeros(self.n_dofs)
         self.force_floor_n = 0.0   # Newton's test is absolute below this force (see shoefem.newton)
         self._union = _UnionPattern(self.pattern)
+        for term in terms:
+            self.add_term(term)
 
     def body(self, name: str) -> Body:
         """The body called ``name``."""
@@ -184,8 +188,12 @@ class MechanicalSystem:
         return self._body[name]
 
     def add_term(self, term: ResidualTerm) -> None:
-        """Add an extra residual term (e.g. contact)."""
+        """Add an extra residual term (e.g. contact); a term's ``pattern_hint()`` (rows,
+        cols), if it has one, lays out the entries its Jacobian may get in advance."""
         self.terms.append(term)
+        hint = term.pattern_hint() if hasattr(term, "pattern_hint") else None
+        if hint is not None:
+            self._union.seed(*hint)
 
     def add_boundary_force(self, body: str, boundary: str, force_n) -> None:
         """Add a dead load: total force ``force_n`` (3,) at load factor 1, N, spread over the
@@ -240,15 +248,17 @@ class MechanicalSystem:
             matrices.append(K)
         return force.ravel(), matrices
 
-    def residual(self, u: np.ndarray, load_factor: float = 1.0, *, with_scale: bool = False):
+    def residual(self, u: np.ndarray, load_factor: float = 1.0, *, with_scale: bool = False,
+                 parts: bool = False):
         """R(u) = f_int(u) + sum r(u) - load_factor f_ext, N; with ``with_scale`` also the
-        force scale of Newton's test, max(||f_int||, load_factor ||f_ext||, force_floor_n), N."""
+        force scale of Newton's test, max(||f_int||, load_factor ||f_ext||, force_floor_n), N;
+        with ``parts`` also the list of the terms' contributions r(u) (in ``terms`` order)."""
         f_int, _ = self.internal_force(u)
-        R = f_int.copy()
-        for term in self.terms:
-            R = R + term.evaluate(u, load_factor)[0]
-        R -= load_factor * self.external_force
-        return (R, self.force_scale(f_int, load_factor)) if with_scale else R
+        contributions = [term.evaluate(u, load_factor)[0] for term in self.terms]
+        R = f_int + sum(contributions, np.zeros(self.n_dofs)) - load_factor * self.external_force
+        out = (R, self.force_scale(f_int, load_factor)) if with_scale else (R,)
+        out = out + (contributions,) if parts else out
+        return out if len(out) > 1 else R
 
     def signature(self, u: np.ndarray, load_factor: float) -> tuple:
         """The terms' discrete states at ``u`` (see ``ResidualTerm``); () without such terms."""
@@ -259,21 +269,36 @@ class MechanicalSystem:
         in play (supports, contact, loads), against which Newton's residual is measured."""
         return max(_norm(f_int), abs(load_factor) * _norm(self.external_force), self.force_floor_n, 1e-300)
 
-    def residual_and_tangent(self, u: np.ndarray, load_factor: float = 1.0):
-        """R(u) (n_dofs,) and K = dR/du (CSR, n_dofs x n_dofs).
+    def residual_and_tangent(self, u: np.ndarray, load_factor: float = 1.0, *, parts: bool = False):
+        """R(u) (n_dofs,) and K = dR/du (CSR, n_dofs x n_dofs); with ``parts`` also the
+        terms' (r, dr/du) in ``terms`` order.
 
         The terms' Jacobians are added into a sparsity pattern that only ever grows (the
         bodies' pattern united with every term entry seen so far), so successive tangents
         share one pattern and a direct solver keeps its symbolic analysis."""
         f_int, matrices = self.internal_force(u, tangent=True)
-        R = f_int.copy()
         data = self.pattern.assemble(matrices).data
-        extra = []
-        for term in self.terms:
-            r, dr = term.evaluate(u, load_factor)
-            R = R + r
-            extra.append(sp.coo_matrix(dr))
-        return R - load_factor * self.external_force, self._union.assemble(data, extra)
+        contributions = [term.evaluate(u, load_factor) for term in self.terms]
+        R = f_int + sum((r for r, _ in contributions), np.zeros(self.n_dofs)) - load_factor * self.external_force
+        K = self._union.assemble(data, [sp.coo_matrix(dr) for _, dr in contributions])
+        return (R, K, contributions) if parts else (R, K)
+
+    def load_rate(self, u: np.ndarray, load_factor: float, tangent, parts) -> np.ndarray:
+        """dR/dlam at ``u`` with the prescribed DOFs following the load factor (n_dofs,), N:
+        ``K p + sum dr/dlam - f_ext``, p the prescribed displacements at load factor 1;
+        ``tangent`` and ``parts`` from :meth:`residual_and_tangent` (``parts=True``). A term
+        that moves with the load factor by itself (a rigid rail) has
+        ``load_rate(u, load_factor, jacobian)``; others contribute nothing."""
+        rate = tangent @ self._prescribed - self.external_force
+        for term, (_, jacobian) in zip(self.terms, parts):
+            if hasattr(term, "load_rate"):
+                rate = rate + term.load_rate(u, load_factor, jacobian)
+        return rate
+
+    @property
+    def prescribed_rate(self) -> np.ndarray:
+        """Prescribed displacements at load factor 1 (zero where free), m (a copy)."""
+        return self._prescribed.copy()
 
     def reactions(self, u: np.ndarray, load_factor: float = 1.0, *,
                   residual: np.ndarray | None = None) -> dict[str, dict[str, np.ndarray]]:
@@ -315,6 +340,11 @@ class _UnionPattern:
         self.indptr = np.searchsorted(keys, np.arange(self.n + 1, dtype=np.int64) * self.n).astype(np.int64)
         self._body_position = np.searchsorted(keys, self._body_keys)
 
+    def seed(self, rows, cols) -> None:
+        """Add the entries (rows, cols) to the pattern (once, before assembling)."""
+        keys = np.unique(np.asarray(rows, dtype=np.int64) * self.n + np.asarray(cols, dtype=np.int64))
+        self._set(np.union1d(self.keys, keys))
+
     def assemble(self, body_data, extra) -> sp.csr_matrix:
         data = np.zeros(self.keys.size)
         data[self._body_position] = body_data
@@ -327,7 +357,8 @@ class _UnionPattern:
             inside[inside] = self.keys[position[inside]] == keys[inside]
             if not inside.all():
                 old_keys = self.keys
-                self._set(np.union1d(old_keys, keys[~inside]))
+                added = np.unique(keys[~inside])          # few, sorted; the old keys are sorted
+                self._set(np.insert(old_keys, np.searchsorted(old_keys, added), added))
                 grown = np.zeros(self.keys.size)
                 grown[np.searchsorted(self.keys, old_keys)] = data
                 data, position = grown, np.searchsorted(self.keys, keys)

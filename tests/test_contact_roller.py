@@ -226,3 +226,56 @@ def test_first_touch_at_two_corner_nodes_of_a_concave_rail_converges():
     assert result.cutbacks == 0 and result.force_n[-1] > 0.0
     pressed = result.contact[1].position_m[result.contact[1].pressure_pa > 0.0]
     assert np.all(np.abs(np.abs(pressed[:, 0]) - LINING.tread_width_m / 2) < 1e-3)
+
+
+def test_force_control_border_matches_finite_differences(meshes):
+    """The bordered Newton of force control needs dR/dlam (the rigid rail moves with the
+    load factor: the contact term's load_rate) and dF/du, dF/dlam of the controlled
+    contact force; central differences of the residual agree (tier 2 of the checks)."""
+    roller = model(meshes, rigid=True, mu=0.3)
+    state = solve_roller(roller, LoadSteps(approach_m=1.2e-4, steps=2), progress=False)
+    # a little past the committed state: there the sliding nodes sit exactly on the
+    # stick/slip boundary (their anchors were just moved to the cone), a kink for FD
+    u, lam = state.displacement_m[-1], 1.01 * state.approach_m[-1]
+    system, contact = roller.system, roller.contact
+    _, K, parts = system.residual_and_tangent(u, lam, parts=True)
+    rate = system.load_rate(u, lam, K, parts)
+    h = 1e-10
+    numeric = (system.residual(u, lam + h) - system.residual(u, lam - h)) / (2 * h)
+    free = ~system.fixed
+    np.testing.assert_allclose(rate[free], numeric[free], rtol=0, atol=1e-6 * np.abs(numeric[free]).max())
+    weights = contact.force_weights(2)
+
+    def force(v, at):
+        return weights @ contact.evaluate(v, at)[0]
+
+    assert force(u, state.approach_m[-1]) == pytest.approx(state.force_n[-1], rel=1e-12)
+    jacobian = parts[system.terms.index(contact)][1]
+    assert weights @ contact.load_rate(u, lam, jacobian) == pytest.approx(
+        (force(u, lam + h) - force(u, lam - h)) / (2 * h), rel=1e-5)
+    direction = np.where(free, np.random.default_rng(1).standard_normal(system.n_dofs), 0.0) * 1e-9
+    assert (jacobian.T @ weights) @ direction == pytest.approx(
+        (force(u + direction, lam) - force(u - direction, lam)) / 2, rel=1e-5)
+
+
+@pytest.mark.parametrize("rigid", [True, False])
+def test_force_control_solves_the_last_increment_for_the_target_force(meshes, rigid):
+    """No search: the increment that reaches the target solves for it (the load factor an
+    unknown), with the same answer as displacement control at that approach."""
+    roller = model(meshes, rigid=rigid)
+    load = LoadSteps(control="force", force_n=20.0, approach_m=1e-3, steps=4)
+    result = solve_roller(roller, load, progress=False)
+    assert result.solve.stats["discarded_iterations"] == 0 and result.cutbacks == 0
+    assert abs(result.force_n[-1] - 20.0) <= load.force_rtol * 20.0
+    again = solve_roller(model(meshes, rigid=rigid),
+                         LoadSteps(approach_m=float(result.approach_m[-1]), steps=4), progress=False)
+    assert again.force_n[-1] == pytest.approx(result.force_n[-1], rel=1e-6)
+
+
+def test_meshed_rail_couplings_are_laid_out_before_the_solve(meshes):
+    """The slaves' couplings to nearby rail facets are in the tangent's pattern from the
+    start, so it does not grow while the contact patch spreads (PARDISO analyses once)."""
+    roller = model(meshes, rigid=False)
+    before = roller.system._union.keys.size
+    solve_roller(roller, LoadSteps(control="force", force_n=20.0, approach_m=1e-3, steps=4), progress=False)
+    assert roller.system._union.keys.size == before

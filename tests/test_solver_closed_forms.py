@@ -194,7 +194,7 @@ def test_kept_tangents_reach_the_same_equilibrium_with_fewer_assemblies(linear_s
         system = build_block_system(params)
         calls = []
         assemble = system.residual_and_tangent
-        system.residual_and_tangent = lambda u, lam: (calls.append(lam), assemble(u, lam))[1]
+        system.residual_and_tangent = lambda u, lam, **kw: (calls.append(lam), assemble(u, lam, **kw))[1]
         settings = SolverSettings(tangent_reuse_ratio=ratio, residual_rtol=1e-9, linear_solver=linear_solver,
                                   krylov_rtol=1e-12)
         runs[ratio] = (solve_system(system, settings, LoadSteps(steps=4, first_step=1.0)), len(calls))

@@ -67,7 +67,7 @@ def test_armijo_line_search_rejects_a_step_that_raises_the_residual():
     rhs = np.where(free, -R, 0.0)
     newton_step = spsolve(constrain(K, system.fixed).tocsc(), rhs)
     too_long = 8.0 * newton_step
-    trial, (R_trial, _), alpha = _line_search(ctx, u, too_long, (R, scale), 1.0)
+    trial, (R_trial, _, _), alpha, _ = _line_search(ctx, u, too_long, (R, scale, None), 1.0)
     assert alpha in [0.5 ** k for k in range(1, settings.line_search_halvings + 1)]
     merit0 = np.linalg.norm(R[free]) ** 2
     merit = np.linalg.norm(R_trial[free]) ** 2
@@ -81,3 +81,25 @@ def test_armijo_line_search_rejects_a_step_that_raises_the_residual():
 def test_bad_newton_settings_name_the_field(field, value):
     with pytest.raises(ValueError, match=field):
         SolverSettings(**{field: value})
+
+
+def test_union_pattern_grows_to_the_union_of_its_entries():
+    """The growing sparsity pattern (terms' entries merged into the bodies' one) holds
+    exactly the union of every entry seen, and sums the values."""
+    import scipy.sparse as sp
+
+    from shoefem.system import _UnionPattern
+    from shoefem.verification import build_block_system
+
+    system = build_block_system(BlockParams(divisions=(1, 1, 1), compression_m=1e-3))
+    union = _UnionPattern(system.pattern)
+    n = system.n_dofs
+    rng = np.random.default_rng(3)
+    rows, cols = rng.integers(0, n, 40), rng.integers(0, n, 40)
+    extra = sp.coo_matrix((np.ones(40), (rows, cols)), shape=(n, n))
+    body = np.zeros(system.pattern.indices.size)
+    matrix = union.assemble(body, [extra])
+    expected = sp.csr_matrix((np.ones(40), (rows, cols)), shape=(n, n))
+    assert abs(matrix - expected).max() == 0.0
+    keys = np.union1d(union._body_keys, rows.astype(np.int64) * n + cols)
+    np.testing.assert_array_equal(union.keys, keys)
