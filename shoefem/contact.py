@@ -259,11 +259,19 @@ class SurfaceContact:
         return self._multiplier.copy()
 
     def _kinematics(self, u: np.ndarray, load_factor: float) -> MasterKinematics:
+        """The master's view of the slaves at (u, load_factor); the last one is kept, since
+        the engine asks for the same state several times (residual, tangent, contact
+        state) and a meshed rail's closest-point search is a good part of an iteration."""
         u = np.asarray(u, dtype=float)
         if u.shape != (self.n_dofs,):
             raise ValueError(f"u must have shape ({self.n_dofs},), got {u.shape}")
+        cached = getattr(self, "_last_kinematics", None)
+        if cached is not None and cached[1] == load_factor and np.array_equal(cached[0], u):
+            return cached[2]
         x = self.slaves.coords_m + u[self.slaves.dofs]
-        return self.master.kinematics(x, u, float(load_factor))
+        kin = self.master.kinematics(x, u, float(load_factor))
+        self._last_kinematics = (u.copy(), float(load_factor), kin)
+        return kin
 
     def _anchors(self, kin: MasterKinematics) -> tuple[np.ndarray, np.ndarray]:
         """Anchors (n, 3) at ``kin`` and their derivative da/dy (n, 3, 3): committed, or,
