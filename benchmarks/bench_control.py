@@ -27,12 +27,12 @@ import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from shoefem.car import CarParams, build_car_matrices  # noqa: E402
-from shoefem.control import ControlParams, build_actuated_car, close_loop  # noqa: E402
-from shoefem.excitation import ExcitationParams, build_rail_excitation  # noqa: E402
-from shoefem.newmark import integrate_linear  # noqa: E402
-from shoefem.newmark_coupled import integrate_coupled  # noqa: E402
-from shoefem.response import RideSettings, run_ride  # noqa: E402
+from shoefem.dynamics.car import CarParams, build_car_matrices  # noqa: E402
+from shoefem.dynamics.control import ControlParams, build_actuated_car, close_loop  # noqa: E402
+from shoefem.dynamics.excitation import ExcitationParams, build_rail_excitation  # noqa: E402
+from shoefem.dynamics.newmark import integrate_linear  # noqa: E402
+from shoefem.dynamics.newmark_coupled import integrate_coupled  # noqa: E402
+from shoefem.dynamics.ride_run import RideSettings, run_ride  # noqa: E402
 
 CONTROLS = {"skyhook": ControlParams(controller="skyhook"), "lqr full state": ControlParams(controller="lqr"),
             "lqr kalman": ControlParams(controller="lqr", lqr_state="kalman")}

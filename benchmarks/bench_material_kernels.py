@@ -1,6 +1,6 @@
 """Cost of the element residual + tangent per rubber model (Neo-Hookean, Mooney-Rivlin, Yeoh).
 
-Times :func:`shoefem.kernels.assemble_body` with ``tangent=True`` on a uniform block mesh
+Times :func:`shoefem.fe.kernels.assemble_body` with ``tangent=True`` on a uniform block mesh
 (default 32 x 32 x 16 = 16,384 hexahedra) at a random displacement, for each model and
 formulation, and prints the best-of-``--repeats`` wall and CPU (process) times, the CPU
 time per element and the CPU-time ratio to Neo-Hookean (target: Yeoh <= 1.3). The models
@@ -24,8 +24,8 @@ import numpy as np
 def main(argv=None) -> int:
     from skfem import MeshHex
 
-    from shoefem.kernels import assemble_body, build_hex_geometry, kernel_threads
-    from shoefem.materials import MooneyRivlin, NeoHookean, Yeoh
+    from shoefem.fe.kernels import assemble_body, build_hex_geometry, kernel_threads
+    from shoefem.fe.materials import MooneyRivlin, NeoHookean, Yeoh
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--divisions", type=int, nargs=3, default=(32, 32, 16), metavar=("NX", "NY", "NZ"))

@@ -25,11 +25,11 @@ import scipy.signal  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from shoefem.car import SHOE_DOFS, CarParams, build_car_matrices  # noqa: E402
-from shoefem.excitation import ExcitationParams, build_rail_excitation  # noqa: E402
-from shoefem.lining import LiningCurve, RollerPair  # noqa: E402
-from shoefem.newmark import integrate_linear, integrate_nonlinear  # noqa: E402
-from shoefem.response import RideSettings, run_ride  # noqa: E402
+from shoefem.dynamics.car import SHOE_DOFS, CarParams, build_car_matrices  # noqa: E402
+from shoefem.dynamics.excitation import ExcitationParams, build_rail_excitation  # noqa: E402
+from shoefem.curve.lining_curve import LiningCurve, RollerPair  # noqa: E402
+from shoefem.dynamics.newmark import integrate_linear, integrate_nonlinear  # noqa: E402
+from shoefem.dynamics.ride_run import RideSettings, run_ride  # noqa: E402
 
 
 def best_of(repeat, function):

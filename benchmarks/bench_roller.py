@@ -10,9 +10,9 @@ import resource
 import sys
 import time
 
-from shoefem.contact import ContactParams
-from shoefem.geometry import MeshSettings
-from shoefem.roller import LoadSteps, run_roller
+from shoefem.fe.contact import ContactParams
+from shoefem.fe.geometry import MeshSettings
+from shoefem.fe.roller import LoadSteps, run_roller
 
 
 def case(label, **kwargs):

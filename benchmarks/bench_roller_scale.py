@@ -28,12 +28,12 @@ TARGET_S = {"coarse": 8.0, "medium": 30.0, "fine": 60.0, "study": 600.0}
 
 def run_one(preset: str, rail: str, out: Path, linear_solver: str) -> dict:
     """Solve one preset in this process and write its JSON and curve CSV."""
-    from shoefem.contact import ContactParams
-    from shoefem.geometry import LiningParams, MeshSettings, RailParams, build_lining_mesh, build_rail_mesh
-    from shoefem.materials import get_material
-    from shoefem.newton import SolverSettings
-    from shoefem.roller import build_roller_model, solve_roller
-    from shoefem.solver import LoadSteps
+    from shoefem.fe.contact import ContactParams
+    from shoefem.fe.geometry import LiningParams, MeshSettings, RailParams, build_lining_mesh, build_rail_mesh
+    from shoefem.fe.materials import get_material
+    from shoefem.fe.newton import SolverSettings
+    from shoefem.fe.roller import build_roller_model, solve_roller
+    from shoefem.fe.solver import LoadSteps
 
     lining, rail_params = LiningParams(), RailParams()
     start = time.perf_counter()

@@ -21,8 +21,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from shoefem.studies import CaseResult, ClusterSettings, run_study  # noqa: E402
-from shoefem.study_cases import FECase, build_fe_study, run_fe_case  # noqa: E402
+from shoefem.study.runner import CaseResult, ClusterSettings, run_study  # noqa: E402
+from shoefem.study.cases import FECase, build_fe_study, run_fe_case  # noqa: E402
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)

@@ -11,7 +11,7 @@ The lining is shoefem's own mesh (``build_lining_mesh``), handed to felupe node 
   :func:`build_felupe_mesh` checks det J > 0 at every quadrature point and that each
   cell's volume equals scikit-fem's (2x2x2 Gauss) to 1e-12.
 - Nodes of the ``hub`` and ``tread`` boundaries: the corners of their facets, as in
-  ``shoefem.contact.build_slaves``.
+  ``shoefem.fe.contact.build_slaves``.
 
 Model: Q1/P0/P0 Hu-Washizu three-field (``FieldsMixed(region, n=3)``,
 ``ThreeFieldVariation(NeoHooke(mu=2 C10, bulk=2/D1))``), hub nodes fixed, a rigid plane

@@ -6,7 +6,7 @@ convergence of the 50 N approach in the elastic slip gamma.
     python benchmarks/friction_convergence.py gamma [--jobs 2] [--timeout-s 900]
     python benchmarks/friction_convergence.py tables
 
-Every case is ``shoefem.roller.run_roller`` on ``MeshSettings.preset("coarse")``, study
+Every case is ``shoefem.fe.roller.run_roller`` on ``MeshSettings.preset("coarse")``, study
 rubber, force control (``approach_m`` 4 mm, 10 nominal steps, as ``reproduce``), rigid or
 meshed steel flat rail. Each runs in its own process with a wall-time limit (the old law
 stalls for tens of minutes); finished cases are kept in ``--store`` (JSON, one entry per
@@ -38,10 +38,10 @@ def case_key(rail, force_n, mu, law, ratio, path="adaptive"):
 
 
 def _run(rail, force_n, mu, law, ratio, path, queue):
-    from shoefem.contact import ContactParams
-    from shoefem.geometry import LiningParams, MeshSettings, RailParams
-    from shoefem.roller import LoadSteps, run_roller
-    from shoefem.solver import SolveError, SolverSettings
+    from shoefem.fe.contact import ContactParams
+    from shoefem.fe.geometry import LiningParams, MeshSettings, RailParams
+    from shoefem.fe.roller import LoadSteps, run_roller
+    from shoefem.fe.solver import SolveError, SolverSettings
 
     contact = ContactParams(friction_coefficient=mu, friction_law=law,
                             elastic_slip_ratio=ratio or ContactParams().elastic_slip_ratio)
@@ -112,7 +112,7 @@ def run_part(part, store_path, jobs, timeout_s, skip, select):
     import threading
     from concurrent.futures import ThreadPoolExecutor
 
-    from shoefem.contact import ContactParams
+    from shoefem.fe.contact import ContactParams
 
     store = json.loads(store_path.read_text()) if store_path.exists() else {}
     todo = [spec for spec in _specs(part, ContactParams().elastic_slip_ratio)
@@ -147,7 +147,7 @@ def _cell(record, free=None):
 
 
 def print_tables(store_path):
-    from shoefem.contact import ContactParams
+    from shoefem.fe.contact import ContactParams
 
     store = json.loads(store_path.read_text())
     ratio = ContactParams().elastic_slip_ratio

@@ -15,8 +15,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
-from shoefem.optimize import OptimizeParams, OptimizeSettings, build_problem, solve_optimum  # noqa: E402
-from shoefem.optimize_output import export_optimum  # noqa: E402
+from shoefem.study.optimize import OptimizeParams, OptimizeSettings, build_problem, solve_optimum  # noqa: E402
+from shoefem.study.optimize_output import export_optimum  # noqa: E402
 from test_optimize_scaling import LINING, RAIL, SMALL  # noqa: E402
 
 if __name__ == "__main__":

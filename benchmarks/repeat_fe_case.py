@@ -11,8 +11,8 @@ import dataclasses
 
 import numpy as np
 
-from shoefem.geometry import LiningParams, RailParams
-from shoefem.study_cases import FECase, run_fe_case
+from shoefem.fe.geometry import LiningParams, RailParams
+from shoefem.study.cases import FECase, run_fe_case
 
 
 def main() -> None:

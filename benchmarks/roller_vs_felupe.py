@@ -5,7 +5,7 @@ MeshSettings.preset("coarse"))``), hub face fixed, a rigid flat rail, study rubb
 (C10 = 0.5 MPa, D1 = 0.001 1/MPa), frictionless unless ``--friction``, penalty scale 1000,
 the rail's approach 1 mm in 10 equal displacement steps.
 
-- shoefem: ``shoefem.roller.run_roller(rigid_rail=True, ...)`` with displacement control
+- shoefem: ``shoefem.fe.roller.run_roller(rigid_rail=True, ...)`` with displacement control
   that lands on the 10 levels (:func:`shoefem_load_steps`, the one place that knows
   ``LoadSteps``); its own Newton settings unless ``--shoefem-settings``.
 - felupe: :mod:`felupe_roller` (Q1/P0/P0 three-field, ``ContactRigidPlane``,
@@ -96,7 +96,7 @@ class BenchCase:
 
 def shoefem_load_steps(approach_m: float, steps: int):
     """shoefem's ``LoadSteps`` for ``steps`` equal displacement steps to ``approach_m``."""
-    from shoefem.roller import LoadSteps
+    from shoefem.fe.roller import LoadSteps
 
     return LoadSteps(control="displacement", approach_m=approach_m, steps=steps, first_step=1.0)
 
@@ -120,8 +120,8 @@ def _replace_from_text(obj, pairs):
 
 
 def _lining_and_material(case: BenchCase):
-    from shoefem.geometry import LiningParams, MeshSettings, build_lining_mesh
-    from shoefem.materials import get_material
+    from shoefem.fe.geometry import LiningParams, MeshSettings, build_lining_mesh
+    from shoefem.fe.materials import get_material
 
     lining = LiningParams()
     clock = time.perf_counter()
@@ -131,8 +131,8 @@ def _lining_and_material(case: BenchCase):
 
 def _shoefem_params(case: BenchCase):
     """shoefem's ``ContactParams`` and ``SolverSettings`` of ``case`` (ValueError if bad)."""
-    from shoefem.contact import ContactParams
-    from shoefem.solver import SolverSettings
+    from shoefem.fe.contact import ContactParams
+    from shoefem.fe.solver import SolverSettings
 
     contact = _replace_from_text(ContactParams(penalty_scale=case.penalty_scale,
                                                friction_coefficient=case.friction),
@@ -142,8 +142,8 @@ def _shoefem_params(case: BenchCase):
 
 def solve_shoefem(case: BenchCase) -> dict:
     """shoefem's solve in this process; the mesh build inside ``run_roller`` is timed apart."""
-    import shoefem.roller as roller
-    from shoefem.geometry import MeshSettings
+    import shoefem.fe.roller as roller
+    from shoefem.fe.geometry import MeshSettings
 
     contact, settings = _shoefem_params(case)
     mesh_seconds = []

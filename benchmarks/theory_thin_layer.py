@@ -1,4 +1,4 @@
-"""Thin bonded layer (shoefem.theory) against the plane-strain FE roller: the FE secant
+"""Thin bonded layer (shoefem.fe.theory) against the plane-strain FE roller: the FE secant
 stiffness over the closed form's at every load step, as the strip widens (a / t grows).
 
     python benchmarks/theory_thin_layer.py --thickness-m 2e-4 --hub-radius-m 0.1 --width-ratio 12
@@ -13,12 +13,12 @@ import time
 
 import numpy as np
 
-from shoefem.contact import ContactParams
-from shoefem.geometry import LINING_SIDE, LiningParams, MeshSettings, RailParams, build_lining_mesh
-from shoefem.materials import get_material
-from shoefem.roller import LoadSteps, build_roller_model, solve_roller
-from shoefem.system import Dirichlet
-from shoefem.theory import ContactTheoryParams, _thin_layer_at_half_width, compute_thin_layer_contact
+from shoefem.fe.contact import ContactParams
+from shoefem.fe.geometry import LINING_SIDE, LiningParams, MeshSettings, RailParams, build_lining_mesh
+from shoefem.fe.materials import get_material
+from shoefem.fe.roller import LoadSteps, build_roller_model, solve_roller
+from shoefem.fe.system import Dirichlet
+from shoefem.fe.theory import ContactTheoryParams, _thin_layer_at_half_width, compute_thin_layer_contact
 
 
 def main():

@@ -1,8 +1,10 @@
 """shoefem: rubber-lined rolling guide shoes of high-speed elevators.
 
-The FE half (geometry, materials, kernels, contact, solver, post) turns a lining
-design into a force-deflection curve; the dynamics half (car, newmark, excitation,
-ride) turns a curve into the car's transverse vibration and ride quality.
+The FE half (``shoefem.fe``: geometry, materials, kernels, contact, solver, post) turns
+a lining design into a force-deflection curve (``shoefem.curve``); the dynamics half
+(``shoefem.dynamics``: car, newmark, excitation, ride) turns a curve into the car's
+transverse vibration and ride quality. ``shoefem.study`` and ``shoefem.reproduce`` run
+both; docs/index.md, "Package layout", says what each folder may import.
 """
 
 __version__ = "0.1.0"

@@ -148,7 +148,7 @@ def build_control_section(header: Sequence[str], rows: Sequence[Sequence], figur
 
     ``header``/``rows`` are those of ``control_study.csv`` (the passive car first),
     ``figures`` the gain-sweep and side-by-side ride PNGs, ``control`` the shared
-    :class:`shoefem.control.ControlParams` (force limit, lag, filter corner).
+    :class:`shoefem.dynamics.control.ControlParams` (force limit, lag, filter corner).
     """
     limit = control.actuator_force_limit_n
     settings = (f"Actuator lag tau = {control.actuator_time_constant_s:g} s, force limit "

@@ -6,7 +6,7 @@ import json
 import numpy as np
 import pytest
 
-from shoefem.car import CarParams, compute_natural_frequencies
+from shoefem.dynamics.car import CarParams, compute_natural_frequencies
 from shoefem.cli import main
 
 

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from shoefem.car import CarParams
-from shoefem.excitation import ExcitationParams, build_rail_excitation
+from shoefem.dynamics.car import CarParams
+from shoefem.dynamics.excitation import ExcitationParams, build_rail_excitation
 
 CAR = CarParams()
 T = np.arange(4001) * 1e-3

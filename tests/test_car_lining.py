@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from shoefem.lining import LiningCurve, RollerPair, load_lining_curve
+from shoefem.curve.lining_curve import LiningCurve, RollerPair, load_lining_curve
 
 
 def _curve():

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from shoefem.car import SHOE_DOFS, CarParams, build_car_matrices, compute_modes, compute_natural_frequencies
+from shoefem.dynamics.car import SHOE_DOFS, CarParams, build_car_matrices, compute_modes, compute_natural_frequencies
 
 
 def _potential_and_dissipation(params, q, yr):

@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from shoefem.car import SHOE_DOFS, CarParams, build_car_matrices
-from shoefem.lining import LiningCurve, RollerPair
-from shoefem.newmark import NewmarkSettings, build_state_map, integrate_linear, integrate_nonlinear
+from shoefem.dynamics.car import SHOE_DOFS, CarParams, build_car_matrices
+from shoefem.curve.lining_curve import LiningCurve, RollerPair
+from shoefem.dynamics.newmark import NewmarkSettings, build_state_map, integrate_linear, integrate_nonlinear
 
 # damped forced SDOF: m x'' + c x' + k x = F0 sin(W t), x(0) = x0, x'(0) = 0
 M1, K1, ZETA, F0, W = 2.0, 2.0 * (2 * math.pi) ** 2, 0.05, 3.0, 2 * math.pi * 1.7

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from shoefem.ride import apply_wd_weighting, compute_ride_metrics, peak_to_peak_values, wd_weighting
+from shoefem.dynamics.ride_metrics import apply_wd_weighting, compute_ride_metrics, peak_to_peak_values, wd_weighting
 
 
 def test_wd_gain_at_the_reference_frequency():

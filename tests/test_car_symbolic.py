@@ -1,5 +1,5 @@
 """The 8-DOF model derived symbolically from its energies (sympy), against the assembled
-matrices of ``shoefem.car`` and the energy-polarisation assembly of ``shoefem.car_verification``;
+matrices of ``shoefem.dynamics.car`` and the energy-polarisation assembly of ``shoefem.dynamics.car_verification``;
 and its natural frequencies against the spectrum of a free-vibration Newmark run."""
 
 import dataclasses
@@ -7,8 +7,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from shoefem.car import CarParams, build_car_matrices, compute_natural_frequencies
-from shoefem.car_verification import (build_matrices_from_energies, compute_frequencies_from_energies,
+from shoefem.dynamics.car import CarParams, build_car_matrices, compute_natural_frequencies
+from shoefem.dynamics.car_verification import (build_matrices_from_energies, compute_frequencies_from_energies,
                                       compute_spectrum_peaks)
 
 sp = pytest.importorskip("sympy")

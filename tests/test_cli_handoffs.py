@@ -102,7 +102,7 @@ def test_a_solve_folder_is_a_lookup_table(tmp_path):
 
     import numpy as np
 
-    from shoefem.lookup import load_lookup, solve_lookup_entries
+    from shoefem.study.lookup import load_lookup, solve_lookup_entries
 
     folder = tmp_path / "solve"
     folder.mkdir()

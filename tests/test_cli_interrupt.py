@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from shoefem.store import DONE, ResultStore
+from shoefem.study.store import DONE, ResultStore
 
 ROOT = Path(__file__).resolve().parents[1]
 SMALL = ["--set", "sector_deg=24", "--set", "rail.length_m=0.024"]

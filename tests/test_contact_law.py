@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from skfem import MeshHex
 
-from shoefem.contact import (FRICTION_LAWS, OPEN, SLIP, STICK, ContactParams, ContactSlaves, SurfaceContact,
+from shoefem.fe.contact import (FRICTION_LAWS, OPEN, SLIP, STICK, ContactParams, ContactSlaves, SurfaceContact,
                              build_slaves, penalty_n_per_m3)
-from shoefem.contact_master import RigidMaster, build_meshed_master
-from shoefem.rail_surface import CylinderSurface, PlaneSurface
+from shoefem.fe.contact_master import RigidMaster, build_meshed_master
+from shoefem.fe.rail_surface import CylinderSurface, PlaneSurface
 
 FLAT = PlaneSurface(point_m=(0.0, 0.0, 0.0), normal=(0.0, 0.0, 1.0))
 E_PA = 3.0e6

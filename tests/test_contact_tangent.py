@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 from skfem import MeshHex
 
-from shoefem.contact import (FRICTION_LAWS, OPEN, SLIP, STICK, ContactParams, SurfaceContact,
+from shoefem.fe.contact import (FRICTION_LAWS, OPEN, SLIP, STICK, ContactParams, SurfaceContact,
                              build_slaves)
-from shoefem.contact_master import RigidMaster, build_meshed_master
-from shoefem.rail_surface import CylinderSurface, PlaneSurface
+from shoefem.fe.contact_master import RigidMaster, build_meshed_master
+from shoefem.fe.rail_surface import CylinderSurface, PlaneSurface
 
 E_PA = 3.0e6
 STEP = 1.0e-10

@@ -6,12 +6,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from shoefem.car import CarParams
+from shoefem.dynamics.car import CarParams
 from shoefem.config import ConfigError, build_params
-from shoefem.control import ControlParams, build_actuated_plant
-from shoefem.control_ride import check_lag_resolved
-from shoefem.newmark_coupled import NonlinearChannels, integrate_coupled
-from shoefem.response import RideSettings, run_ride
+from shoefem.dynamics.control import ControlParams, build_actuated_plant
+from shoefem.dynamics.control_ride import check_lag_resolved
+from shoefem.dynamics.newmark_coupled import NonlinearChannels, integrate_coupled
+from shoefem.dynamics.ride_run import RideSettings, run_ride
 
 
 def _commanded(tau, command_n, limit_n, h, steps):

@@ -3,13 +3,13 @@
 import numpy as np
 import pytest
 
-from shoefem.car import CarParams
-from shoefem.control import (ControlParams, build_actuated_car, close_loop, compute_closed_loop_poles)
-from shoefem.control_ride import compute_energy_balance, integrate_controlled_ride
-from shoefem.excitation import ExcitationParams, build_rail_excitation
-from shoefem.lining import LiningCurve, RollerPair
-from shoefem.newmark_coupled import build_continuous_matrices, integrate_coupled
-from shoefem.response import RideSettings, run_ride
+from shoefem.dynamics.car import CarParams
+from shoefem.dynamics.control import (ControlParams, build_actuated_car, close_loop, compute_closed_loop_poles)
+from shoefem.dynamics.control_ride import compute_energy_balance, integrate_controlled_ride
+from shoefem.dynamics.excitation import ExcitationParams, build_rail_excitation
+from shoefem.curve.lining_curve import LiningCurve, RollerPair
+from shoefem.dynamics.newmark_coupled import build_continuous_matrices, integrate_coupled
+from shoefem.dynamics.ride_run import RideSettings, run_ride
 
 SHORT = RideSettings(duration_s=3.0)
 CONTROLS = {
@@ -118,8 +118,8 @@ def test_energy_balance_without_the_rail():
     rng = np.random.default_rng(1)
     x0 = np.concatenate([rng.normal(0, 1e-4, 8), rng.normal(0, 1e-3, 8), rng.normal(0, 5.0, 4)])
     response = integrate_coupled(system, np.zeros((t.size, 8)), h, x0=x0)
-    from shoefem.control import actuator_rows
-    from shoefem.control_ride import ControlledRide
+    from shoefem.dynamics.control import actuator_rows
+    from shoefem.dynamics.control_ride import ControlledRide
 
     stroke = response.v @ actuator_rows(car)
     ride = ControlledRide(response, response.z[:, :4], stroke, np.sum(response.z[:, :4] * stroke, axis=1))

@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from shoefem.car import CarParams
-from shoefem.control import (ControlParams, _design_matrices, build_actuated_car, build_observer_model, close_loop,
+from shoefem.dynamics.car import CarParams
+from shoefem.dynamics.control import (ControlParams, _design_matrices, build_actuated_car, build_observer_model, close_loop,
                              design_kalman, design_lqr)
-from shoefem.newmark_coupled import build_continuous_matrices, integrate_coupled
+from shoefem.dynamics.newmark_coupled import build_continuous_matrices, integrate_coupled
 
 
 def _cost(actuated, control, x0, h=5e-4, duration=12.0):

@@ -5,12 +5,12 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from shoefem.car import CarParams, build_car_matrices
-from shoefem.control import ControlParams, build_actuated_car, close_loop
-from shoefem.lining import LiningCurve, RollerPair
-from shoefem.newmark import NewmarkSettings, build_state_map
-from shoefem.newmark_coupled import CoupledSystem, build_coupled_state_map, integrate_coupled
-from shoefem.response import RideSettings, run_ride
+from shoefem.dynamics.car import CarParams, build_car_matrices
+from shoefem.dynamics.control import ControlParams, build_actuated_car, close_loop
+from shoefem.curve.lining_curve import LiningCurve, RollerPair
+from shoefem.dynamics.newmark import NewmarkSettings, build_state_map
+from shoefem.dynamics.newmark_coupled import CoupledSystem, build_coupled_state_map, integrate_coupled
+from shoefem.dynamics.ride_run import RideSettings, run_ride
 
 
 def _bare(m=0, **blocks):
@@ -47,7 +47,7 @@ def test_first_order_lag_converges_at_second_order():
     # instead a single mass on a spring driving the lag: the exact solution by the matrix exponential
     import scipy.linalg
 
-    from shoefem.newmark_coupled import build_continuous_matrices
+    from shoefem.dynamics.newmark_coupled import build_continuous_matrices
 
     tau = 0.01
     Gq = np.zeros((1, 8))

@@ -10,8 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from shoefem.control import ControlParams
-from shoefem.response import run_ride
+from shoefem.dynamics.control import ControlParams
+from shoefem.dynamics.ride_run import run_ride
 
 DATA = json.loads((Path(__file__).parent / "data" / "control_reduction.json").read_text())
 

@@ -1,7 +1,7 @@
 """The active-guide report section and conclusion, from rows of control_study.csv."""
 
-from shoefem.control import ControlParams
-from shoefem.control_study import COLUMNS
+from shoefem.dynamics.control import ControlParams
+from shoefem.dynamics.control_study import COLUMNS
 from shoefem.report import build_control_conclusion, build_control_section, render_report
 
 

@@ -6,17 +6,17 @@ import numpy as np
 import pytest
 
 from shoefem.cli import main
-from shoefem.lookup import LookupEntry, export_lookup, load_lookup, read_lookup_json
-from shoefem.studies import ClusterSettings, run_study
-from shoefem.study_cases import FECase, build_fe_study
-from shoefem.study_output import write_study
+from shoefem.study.lookup import LookupEntry, export_lookup, load_lookup, read_lookup_json
+from shoefem.study.runner import ClusterSettings, run_study
+from shoefem.study.cases import FECase, build_fe_study
+from shoefem.study.output import write_study
 
 STIFFNESS_N_PER_M = {"neoprene": 4.0e4, "nitrile": 6.0e4}  # half of a linear lining's k_l each
 
 
 def linear_curve_case(case: FECase):
     """A stand-in for the FE case: the linear curve F = k d, k by material (no solve)."""
-    from shoefem.studies import CaseResult
+    from shoefem.study.runner import CaseResult
 
     d = np.linspace(0.0, 2.0e-3, 9)
     k = STIFFNESS_N_PER_M[case.material]

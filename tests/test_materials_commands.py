@@ -9,10 +9,10 @@ from pathlib import Path
 import pytest
 
 from shoefem.cli import main
-from shoefem.material_library import MATERIAL_LIBRARY, MaterialParams, format_material_toml, load_material, \
+from shoefem.fe.material_library import MATERIAL_LIBRARY, MaterialParams, format_material_toml, load_material, \
     resolve_material
-from shoefem.materials import GENT_RELATION, NeoHookean, Yeoh, gent_youngs_modulus_pa
-from shoefem.study_cases import FECase, build_fe_study
+from shoefem.fe.materials import GENT_RELATION, NeoHookean, Yeoh, gent_youngs_modulus_pa
+from shoefem.study.cases import FECase, build_fe_study
 
 YEOH = Yeoh(c10_pa=0.19e6, c20_pa=-1.8e3, c30_pa=44.0, d1_per_pa=5e-9, name="my-yeoh", source="a test")
 
@@ -85,7 +85,7 @@ def test_study_cases_hold_the_constants_of_their_files(yeoh_file, tmp_path):
     assert [c.lining_material for c in cases[:2]] == [YEOH, load_material(other)]
     assert cases[2].lining_material is MATERIAL_LIBRARY["neoprene"]
     assert FECase(shore_a=60.0).lining_material.youngs_modulus_pa == pytest.approx(gent_youngs_modulus_pa(60))
-    from shoefem.store import case_params
+    from shoefem.study.store import case_params
 
     assert case_params(cases[0])["material"]["model"] == "yeoh"       # the key follows the constants
     with pytest.raises(ValueError, match="shore_a"):
@@ -140,7 +140,7 @@ def test_fitted_yeoh_lining_through_study_lookup_and_ride(tmp_path, capsys):
 
 
 def test_reproduce_report_marks_assumed_hardness(yeoh_file, tmp_path, capsys):
-    from shoefem.reproduce import _material_table
+    from shoefem.reproduce.pipeline import _material_table
 
     table = _material_table(["neoprene", str(yeoh_file), "treloar-yeoh"])
     assumed = {row[0]: row[4] for row in table.rows}

@@ -8,11 +8,11 @@ import pytest
 import skfem
 from scipy.optimize import brentq
 
-from shoefem.kernels import build_hex_geometry, cauchy_stress
-from shoefem.material_fit import (MODES, HomogeneousTestData, check_drucker_stability, fit_material,
+from shoefem.fe.kernels import build_hex_geometry, cauchy_stress
+from shoefem.fe.material_fit import (MODES, HomogeneousTestData, check_drucker_stability, fit_material,
                                   load_test_csv, mode_invariants, nominal_stress_pa)
-from shoefem.material_library import MATERIAL_LIBRARY, load_material
-from shoefem.materials import RUBBER_MODELS, MooneyRivlin, NeoHookean, Yeoh
+from shoefem.fe.material_library import MATERIAL_LIBRARY, load_material
+from shoefem.fe.materials import RUBBER_MODELS, MooneyRivlin, NeoHookean, Yeoh
 
 TRELOAR = Path(__file__).resolve().parent / "data" / "treloar_1944.csv"
 TESTS = [load_test_csv(TRELOAR, mode) for mode in MODES]

@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 import skfem
 
-from shoefem.kernels import (BlockPattern, build_hex_geometry, cauchy_stress, hyperelastic_element,
+from shoefem.fe.kernels import (BlockPattern, build_hex_geometry, cauchy_stress, hyperelastic_element,
                              neo_hookean_element, rubber_constants, scatter_vector)
-from shoefem.materials import MooneyRivlin, NeoHookean, Yeoh
+from shoefem.fe.materials import MooneyRivlin, NeoHookean, Yeoh
 
 MODELS = {
     "neo-hookean": NeoHookean(c10_pa=0.65, d1_per_pa=2.0 / 17.0),

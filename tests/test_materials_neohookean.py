@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from shoefem.materials import (MATERIAL_LIBRARY, LinearElastic, NeoHookean, gent_youngs_modulus_pa,
+from shoefem.fe.materials import (MATERIAL_LIBRARY, LinearElastic, NeoHookean, gent_youngs_modulus_pa,
                                get_material)
 
 

@@ -12,11 +12,11 @@ import numpy as np
 import pytest
 from skfem import ElementHex1, FacetBasis, Functional
 
-from shoefem.geometry import (HUB, LINING_CUT_NEG, LINING_CUT_POS, LINING_SIDE, RAIL_BASE, RAIL_FACE,
+from shoefem.fe.geometry import (HUB, LINING_CUT_NEG, LINING_CUT_POS, LINING_SIDE, RAIL_BASE, RAIL_FACE,
                               RAIL_SHAPES, RAIL_SIDE, TREAD, LiningParams, MeshSettings, RailParams,
                               build_lining_mesh, build_rail_mesh, rail_face_height_m)
-from shoefem.mesh_density import symmetric_layer_heights
-from shoefem.mesh_quality import compute_mesh_quality, corner_jacobians, vtk_cells
+from shoefem.fe.mesh_density import symmetric_layer_heights
+from shoefem.fe.mesh_quality import compute_mesh_quality, corner_jacobians, vtk_cells
 
 LINING = LiningParams()
 COARSE = MeshSettings.preset("coarse")

@@ -1,4 +1,4 @@
-"""The design optimiser (shoefem.optimize): its problem and its optimum against brute force.
+"""The design optimiser (shoefem.study.optimize): its problem and its optimum against brute force.
 
 The fast tests use a synthetic lining curve (no FE; the brute-force one took 5 s on a lightly
 loaded machine, 21-50 s under heavy load); the slow one the small lining sector of
@@ -13,13 +13,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from shoefem.car import CarParams
+from shoefem.dynamics.car import CarParams
 from shoefem.cli import main
-from shoefem.excitation import ExcitationParams
-from shoefem.optimize import (DesignParams, OptimizeParams, OptimizeSettings, Problem, build_problem,
+from shoefem.dynamics.excitation import ExcitationParams
+from shoefem.study.optimize import (DesignParams, OptimizeParams, OptimizeSettings, Problem, build_problem,
                               evaluate_design, lateral_guiding, solve_grid, solve_optimum, verify_design)
-from shoefem.optimize_fe import Curve, ScalingError
-from shoefem.optimize_output import export_optimum
+from shoefem.study.optimize_fe import Curve, ScalingError
+from shoefem.study.optimize_output import export_optimum
 
 sys.path.insert(0, str(Path(__file__).parent))
 from test_optimize_scaling import LINING, RAIL, SMALL  # noqa: E402

@@ -1,4 +1,4 @@
-"""The C10 scaling of the lining curve (shoefem.optimize_fe) on a small lining sector:
+"""The C10 scaling of the lining curve (shoefem.study.optimize_fe) on a small lining sector:
 exact against a rigid rail, refused for another model or a meshed rail beyond tolerance."""
 
 import dataclasses
@@ -6,9 +6,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from shoefem.geometry import LiningParams, MeshSettings, RailParams
-from shoefem.material_library import get_material
-from shoefem.optimize_fe import (CurveCase, ScalingError, check_c10_scaling, curve_from_table,
+from shoefem.fe.geometry import LiningParams, MeshSettings, RailParams
+from shoefem.fe.material_library import get_material
+from shoefem.study.optimize_fe import (CurveCase, ScalingError, check_c10_scaling, curve_from_table,
                                  run_curve_case, with_c10)
 
 # the small sector and mesh of tests/test_contact_roller.py
@@ -58,7 +58,7 @@ def test_scaling_with_a_rigid_rail_needs_no_solve(tmp_path):
 
 @pytest.mark.slow
 def test_scaling_is_refused_on_a_meshed_rail_beyond_the_tolerance(tmp_path):
-    from shoefem.studies import ClusterSettings
+    from shoefem.study.runner import ClusterSettings
 
     case = dataclasses.replace(CASE, rigid_rail=False)
     serial = ClusterSettings(executor="serial")

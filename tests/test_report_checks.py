@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from shoefem.reproduce_checks import (CurvePoint, check_friction, check_materials, check_rail_shapes,
+from shoefem.reproduce.checks import (CurvePoint, check_friction, check_materials, check_rail_shapes,
                                       check_ride_sweeps, check_thickness, curve_at_force)
 
 
@@ -70,11 +70,11 @@ def test_ride_verdicts_use_the_seed_means():
 
 
 def test_ride_sweeps_count_the_shared_default_car_once():
-    from shoefem.reproduce import ReproducePlan, _sweep_values, ride_cases
-    from shoefem.ride_study import DAMPING_FIELD, STIFFNESS_FIELD
-    from shoefem.store import StoredCase, case_key
-    from shoefem.study_cases import run_ride_case
-    from shoefem.studies import CaseOutcome, StudyResult
+    from shoefem.reproduce.pipeline import ReproducePlan, _sweep_values, ride_cases
+    from shoefem.dynamics.ride_study import DAMPING_FIELD, STIFFNESS_FIELD
+    from shoefem.study.store import StoredCase, case_key
+    from shoefem.study.cases import run_ride_case
+    from shoefem.study.runner import CaseOutcome, StudyResult
 
     plan = ReproducePlan.preset(quick=True)
     cases = ride_cases(plan, None)

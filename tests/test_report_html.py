@@ -96,9 +96,9 @@ def test_browser_check_sees_a_broken_figure(tmp_path):
 def test_report_shows_the_studys_tables_1_and_2_in_chromium(tmp_path):
     """The verification tables as ``reproduce`` builds them (a synthetic FE curve for
     Table 1), rendered by Chromium: both are in the page it shows, with every row."""
-    from shoefem.car import CarParams
-    from shoefem.reproduce_tables import build_frequency_check_table, build_theory_table
-    from shoefem.study_cases import FECase
+    from shoefem.dynamics.car import CarParams
+    from shoefem.reproduce.tables import build_frequency_check_table, build_theory_table
+    from shoefem.study.cases import FECase
 
     d = np.linspace(0.0, 1e-3, 11)
     curve = {"deflection_m": d, "force_n": 243.1 * (d / 1e-3) ** 1.4, "max_deformation_m": d}

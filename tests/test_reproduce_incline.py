@@ -6,9 +6,9 @@ import dataclasses
 import pytest
 
 from shoefem.cli import main
-from shoefem.reproduce import ReproducePlan, add_along_incline
-from shoefem.reproduce_checks import CurvePoint, check_incline_axis
-from shoefem.study_cases import build_fe_study
+from shoefem.reproduce.pipeline import ReproducePlan, add_along_incline
+from shoefem.reproduce.checks import CurvePoint, check_incline_axis
+from shoefem.study.cases import build_fe_study
 
 
 def _point(k):

@@ -1,4 +1,4 @@
-"""The study's Tables 1 and 2 as built by ``shoefem.reproduce_tables``: verdicts that can
+"""The study's Tables 1 and 2 as built by ``shoefem.reproduce.tables``: verdicts that can
 come out either way, and records for conclusions.json."""
 
 import dataclasses
@@ -6,12 +6,12 @@ import dataclasses
 import numpy as np
 import pytest
 
-from shoefem.car import CarParams
-from shoefem.geometry import LiningParams
-from shoefem.reproduce_tables import (FERange, build_frequency_check_table, build_theory_table, compute_fe_range,
+from shoefem.dynamics.car import CarParams
+from shoefem.fe.geometry import LiningParams
+from shoefem.reproduce.tables import (FERange, build_frequency_check_table, build_theory_table, compute_fe_range,
                                       theory_params_for_case)
-from shoefem.study_cases import FECase
-from shoefem.theory import compute_hertz_contact
+from shoefem.study.cases import FECase
+from shoefem.fe.theory import compute_hertz_contact
 
 
 def _curve(secant_at_50, exponent=1.5, steps=20):

@@ -1,4 +1,4 @@
-"""Guard rails of a ride (shoefem.ride_checks, docs/cli.md): the period-error figure the
+"""Guard rails of a ride (shoefem.dynamics.ride_checks, docs/cli.md): the period-error figure the
 20-steps rule rests on, and every command that integrates refusing (exit 2, one line
 naming the limit, nothing written) or warning with --allow-* flags."""
 
@@ -7,12 +7,12 @@ import dataclasses
 import numpy as np
 import pytest
 
-from shoefem.car import CarParams, compute_natural_frequencies
+from shoefem.dynamics.car import CarParams, compute_natural_frequencies
 from shoefem.cli import main
-from shoefem.excitation import ExcitationParams
-from shoefem.newmark import NewmarkSettings, integrate_linear
-from shoefem.response import RideSettings
-from shoefem.ride_checks import check_ride_grid, newmark_period_error
+from shoefem.dynamics.excitation import ExcitationParams
+from shoefem.dynamics.newmark import NewmarkSettings, integrate_linear
+from shoefem.dynamics.ride_run import RideSettings
+from shoefem.dynamics.ride_checks import check_ride_grid, newmark_period_error
 
 
 def test_period_error_formula_matches_the_integrator():
@@ -81,7 +81,7 @@ def test_allow_flags_warn_and_run(tmp_path, capsys):
 
 
 def test_reproduce_checks_its_rides():
-    from shoefem.reproduce import ReproducePlan, check_ride_cases, ride_cases
+    from shoefem.reproduce.pipeline import ReproducePlan, check_ride_cases, ride_cases
 
     plan = ReproducePlan.preset(True)
     check_ride_cases(ride_cases(plan, None))

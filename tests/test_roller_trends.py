@@ -8,11 +8,11 @@ import functools
 
 import pytest
 
-from shoefem.contact import ContactParams
-from shoefem.geometry import LiningParams, MeshSettings, RailParams
-from shoefem.materials import NeoHookean, get_material
-from shoefem.post import compute_step_stiffness, compute_summary
-from shoefem.roller import LoadSteps, run_roller
+from shoefem.fe.contact import ContactParams
+from shoefem.fe.geometry import LiningParams, MeshSettings, RailParams
+from shoefem.fe.materials import NeoHookean, get_material
+from shoefem.fe.post import compute_step_stiffness, compute_summary
+from shoefem.fe.roller import LoadSteps, run_roller
 
 pytestmark = pytest.mark.slow
 

@@ -6,11 +6,11 @@ import scipy.sparse as sp
 import skfem
 from scipy.optimize import brentq
 
-from shoefem.fields import compute_stress
-from shoefem.materials import NeoHookean
-from shoefem.solver import LoadSteps, SolveError, SolverSettings, solve_system
-from shoefem.system import Body, Dirichlet, MechanicalSystem
-from shoefem.verification import BlockParams, build_block_mesh, build_block_system, run_block
+from shoefem.fe.fields import compute_stress
+from shoefem.fe.materials import NeoHookean
+from shoefem.fe.solver import LoadSteps, SolveError, SolverSettings, solve_system
+from shoefem.fe.system import Body, Dirichlet, MechanicalSystem
+from shoefem.fe.verification import BlockParams, build_block_mesh, build_block_system, run_block
 
 L = 0.01
 RUBBER = NeoHookean.from_shear_bulk(shear_modulus_pa=1.0e6, bulk_modulus_pa=10.0e6)
@@ -168,7 +168,7 @@ def test_boundary_force_gives_the_uniaxial_closed_form():
 
 
 def test_linear_elastic_steel_cube_in_uniaxial_tension():
-    from shoefem.materials import LinearElastic
+    from shoefem.fe.materials import LinearElastic
 
     steel = LinearElastic()
     body = Body(name="cube", mesh=_cube("full").mesh, material=steel)

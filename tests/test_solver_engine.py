@@ -1,5 +1,5 @@
 """One Newton engine for every static solve: the block and the roller both run on
-``shoefem.newton`` (its iteration log), and no other FE module carries a Newton loop."""
+``shoefem.fe.newton`` (its iteration log), and no other FE module carries a Newton loop."""
 
 import ast
 from pathlib import Path
@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 import shoefem
-from shoefem.newton import IterationLog
-from shoefem.solver import LoadSteps, SolverSettings
-from shoefem.verification import BlockParams, run_block
+from shoefem.fe.newton import IterationLog
+from shoefem.fe.solver import LoadSteps, SolverSettings
+from shoefem.fe.verification import BlockParams, run_block
 
-FE_HALF_EXCLUDED = {"newmark.py"}   # the dynamics half's Newton per time step (8 DOFs)
+FE_HALF_EXCLUDED = {"dynamics"}   # the dynamics half's Newton per time step (8 DOFs)
 
 
 def _loops_over_iterations(tree):
@@ -28,7 +28,7 @@ def test_only_the_newton_module_iterates_to_equilibrium():
     package = Path(shoefem.__file__).parent
     offenders = {}
     for path in package.rglob("*.py"):
-        if path.name in FE_HALF_EXCLUDED:
+        if path.relative_to(package).parts[0] in FE_HALF_EXCLUDED:
             continue
         lines = _loops_over_iterations(ast.parse(path.read_text()))
         if lines and path.name != "newton.py":
@@ -50,8 +50,8 @@ def test_block_iterations_are_logged_by_the_engine():
 def test_armijo_line_search_rejects_a_step_that_raises_the_residual():
     """A step along -R (not a descent direction of 1/2 |R|^2 here) is shortened until the
     residual decreases sufficiently, or reported when it cannot be."""
-    from shoefem.newton import _line_search, make_context
-    from shoefem.verification import build_block_system
+    from shoefem.fe.newton import _line_search, make_context
+    from shoefem.fe.verification import build_block_system
 
     system = build_block_system(BlockParams(divisions=(2, 2, 2), compression_m=1e-3))
     settings = SolverSettings()
@@ -61,7 +61,7 @@ def test_armijo_line_search_rejects_a_step_that_raises_the_residual():
     R, scale = system.residual(u, 1.0, with_scale=True)
     free = ~system.fixed
     _, K = system.residual_and_tangent(u, 1.0)
-    from shoefem.linsolve import constrain
+    from shoefem.fe.linsolve import constrain
     from scipy.sparse.linalg import spsolve
 
     rhs = np.where(free, -R, 0.0)
@@ -88,8 +88,8 @@ def test_union_pattern_grows_to_the_union_of_its_entries():
     exactly the union of every entry seen, and sums the values."""
     import scipy.sparse as sp
 
-    from shoefem.system import _UnionPattern
-    from shoefem.verification import build_block_system
+    from shoefem.fe.system import _UnionPattern
+    from shoefem.fe.verification import build_block_system
 
     system = build_block_system(BlockParams(divisions=(1, 1, 1), compression_m=1e-3))
     union = _UnionPattern(system.pattern)

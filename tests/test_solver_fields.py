@@ -4,10 +4,10 @@ import meshio
 import numpy as np
 import pytest
 
-from shoefem.fields import compute_stress, export_step
-from shoefem.kernels import von_mises
-from shoefem.solver import LoadSteps, SolverSettings, solve_system
-from shoefem.verification import BlockParams, build_block_system
+from shoefem.fe.fields import compute_stress, export_step
+from shoefem.fe.kernels import von_mises
+from shoefem.fe.solver import LoadSteps, SolverSettings, solve_system
+from shoefem.fe.verification import BlockParams, build_block_system
 
 
 @pytest.mark.parametrize("suffix", [".vtu", ".xdmf"])

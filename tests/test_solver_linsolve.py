@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from shoefem.linsolve import LINEAR_SOLVERS, make_linear_solver, rigid_body_modes
-from shoefem.linsolve import constrain as _constrain
-from shoefem.verification import BlockParams, build_block_system
+from shoefem.fe.linsolve import LINEAR_SOLVERS, make_linear_solver, rigid_body_modes
+from shoefem.fe.linsolve import constrain as _constrain
+from shoefem.fe.verification import BlockParams, build_block_system
 
 
 @pytest.fixture(scope="module")
@@ -98,7 +98,7 @@ def test_unsymmetric_tangents_at_scale_get_amg_preconditioned_gmres(tangent, nam
 
 def test_pardiso_analyses_a_pattern_once():
     pytest.importorskip("pypardiso")
-    from shoefem.linsolve import PardisoSolver
+    from shoefem.fe.linsolve import PardisoSolver
 
     system = build_block_system(BlockParams(divisions=(6, 6, 3)))
     _, K = system.residual_and_tangent(np.zeros(system.n_dofs), 0.0)
@@ -121,7 +121,7 @@ def test_pardiso_analyses_a_pattern_once():
 
 def test_pardiso_falls_back_to_ldlt_on_an_indefinite_tangent(tangent):
     pytest.importorskip("pypardiso")
-    from shoefem.linsolve import PardisoSolver
+    from shoefem.fe.linsolve import PardisoSolver
 
     K, rhs, _ = tangent   # far from equilibrium (top face moved, interior not): indefinite
     assert np.linalg.eigvalsh(K.toarray()).min() < 0.0
@@ -135,7 +135,7 @@ def test_pardiso_reports_a_singular_matrix():
     pytest.importorskip("pypardiso")
     import scipy.sparse as sp
 
-    from shoefem.linsolve import LinearSolveError, PardisoSolver
+    from shoefem.fe.linsolve import LinearSolveError, PardisoSolver
 
     empty_row = sp.csr_matrix(np.diag([1.0, 0.0, 2.0]))
     empty_row.eliminate_zeros()
@@ -166,7 +166,7 @@ def test_the_same_matrix_object_reuses_its_factor(tangent, name):
 
 def test_openblas_runs_serially_inside_the_solvers():
     threadpoolctl = pytest.importorskip("threadpoolctl")
-    from shoefem.linsolve import serial_openblas
+    from shoefem.fe.linsolve import serial_openblas
 
     def openblas_threads():
         return [i["num_threads"] for i in threadpoolctl.threadpool_info() if i["internal_api"] == "openblas"]
@@ -199,7 +199,7 @@ def test_amg_cg_starts_from_the_projection_on_earlier_solutions():
 
 
 def test_threaded_products_and_the_chebyshev_smoother():
-    from shoefem.linsolve import _Chebyshev, _RowBlocks
+    from shoefem.fe.linsolve import _Chebyshev, _RowBlocks
 
     system = build_block_system(BlockParams(divisions=(8, 8, 4)))
     _, K = system.residual_and_tangent(np.zeros(system.n_dofs), 0.0)

@@ -7,9 +7,9 @@ locking), while the fully integrated element is an order of magnitude too stiff.
 
 import pytest
 
-from shoefem.materials import NeoHookean
-from shoefem.solver import LoadSteps, SolverSettings
-from shoefem.verification import BlockParams, run_block
+from shoefem.fe.materials import NeoHookean
+from shoefem.fe.solver import LoadSteps, SolverSettings
+from shoefem.fe.verification import BlockParams, run_block
 
 
 def _force(formulation, divisions, poisson_ratio=0.4995):

@@ -6,8 +6,8 @@ import json
 import numpy as np
 import pytest
 
-from shoefem.store import DONE, FAILED, ResultStore, case_key, code_version, read_table_csv, write_table_csv
-from shoefem.study_cases import FECase, RideCase, run_fe_case, run_ride_case
+from shoefem.study.store import DONE, FAILED, ResultStore, case_key, code_version, read_table_csv, write_table_csv
+from shoefem.study.cases import FECase, RideCase, run_fe_case, run_ride_case
 
 
 def test_key_depends_on_every_parameter_function_and_code_version():

@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 
 from shoefem.cli import main
-from shoefem.response import RideSettings
-from shoefem.store import DONE, FAILED, ResultStore
-from shoefem.studies import ClusterSettings, expand_grid, expand_sweeps, replace_path, run_study
-from shoefem.study_cases import FECase, RideCase, build_fe_study, run_fe_case, run_ride_case
+from shoefem.dynamics.ride_run import RideSettings
+from shoefem.study.store import DONE, FAILED, ResultStore
+from shoefem.study.runner import ClusterSettings, expand_grid, expand_sweeps, replace_path, run_study
+from shoefem.study.cases import FECase, RideCase, build_fe_study, run_fe_case, run_ride_case
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -64,9 +64,9 @@ def test_rerun_reuses_everything_and_force_recomputes(tmp_path):
 
 _KILLED_STUDY = textwrap.dedent("""
     import sys
-    from shoefem.response import RideSettings
-    from shoefem.studies import ClusterSettings, expand_grid, run_study
-    from shoefem.study_cases import RideCase, run_ride_case
+    from shoefem.dynamics.ride_run import RideSettings
+    from shoefem.study.runner import ClusterSettings, expand_grid, run_study
+    from shoefem.study.cases import RideCase, run_ride_case
 
     def cases(table):
         base = RideCase(settings=RideSettings(duration_s=20.0), lining_table=table)
@@ -188,7 +188,7 @@ def test_study_command_real_fe_case_to_ride(tmp_path):
 
 def test_study_file_sets_axes_base_and_sweeps(tmp_path):
     from shoefem.config import load_toml
-    from shoefem.study_cases import read_study_table
+    from shoefem.study.cases import read_study_table
 
     study = tmp_path / "s.toml"
     study.write_text('[study]\nsweeps = true\nrigid_rail = true\nthickness_m = [0.008, 0.012]\n'

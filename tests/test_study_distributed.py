@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from shoefem.store import ResultStore, read_table_csv
+from shoefem.study.store import ResultStore, read_table_csv
 
 ROOT = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent

@@ -3,9 +3,9 @@ stdout, with the elapsed and the expected time."""
 
 import re
 
-from shoefem.response import RideSettings
-from shoefem.studies import ClusterSettings, expand_grid, run_study
-from shoefem.study_cases import RideCase, run_ride_case
+from shoefem.dynamics.ride_run import RideSettings
+from shoefem.study.runner import ClusterSettings, expand_grid, run_study
+from shoefem.study.cases import RideCase, run_ride_case
 
 
 def test_one_line_per_finished_case(tmp_path, capsys):

@@ -6,12 +6,12 @@ import argparse
 import dataclasses
 import sys
 
-from shoefem.car import CarParams
+from shoefem.dynamics.car import CarParams
 from shoefem.cli._common import add_config_arguments, add_output_arguments, check_new_output, params_from_args
-from shoefem.control import ControlParams
-from shoefem.excitation import KINDS, ExcitationParams
-from shoefem.lining import DEFAULT_PRELOAD_N, RollerPair
-from shoefem.response import RideSettings
+from shoefem.dynamics.control import ControlParams
+from shoefem.dynamics.excitation import KINDS, ExcitationParams
+from shoefem.curve.lining_curve import DEFAULT_PRELOAD_N, RollerPair
+from shoefem.dynamics.ride_run import RideSettings
 
 
 def add_dynamics_arguments(parser: argparse.ArgumentParser, *, control: bool = False) -> None:
@@ -58,7 +58,7 @@ def dynamics_from_args(args):
     settings = dataclasses.replace(settings, **{k: v for k, v in runs.items() if v is not None})
     lining = None
     if args.lining_table:
-        from shoefem.lookup import load_lookup
+        from shoefem.study.lookup import load_lookup
 
         lining = RollerPair(curve=load_lookup(args.lining_table, case=args.case), preload_n=args.preload_n)
     elif args.case:
@@ -68,8 +68,8 @@ def dynamics_from_args(args):
 
 
 def check_grid(args, cars, excitation, settings, lining) -> None:
-    """The guard rails of shoefem.ride_checks: refuse, or warn with --allow-* flags."""
-    from shoefem.ride_checks import check_ride_grid, enforce_ride_grid
+    """The guard rails of shoefem.dynamics.ride_checks: refuse, or warn with --allow-* flags."""
+    from shoefem.dynamics.ride_checks import check_ride_grid, enforce_ride_grid
 
     enforce_ride_grid(check_ride_grid(cars, excitation, settings, lining=lining),
                       allow_coarse_time_step=args.allow_coarse_time_step,

@@ -31,9 +31,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from shoefem.atomic import write_directory_atomically
-    from shoefem.material_fit import check_drucker_stability, describe_stability, fit_material, load_test_csv
-    from shoefem.material_fit_output import write_fit_outputs
-    from shoefem.material_library import d1_for_poisson_ratio
+    from shoefem.fe.material_fit import check_drucker_stability, describe_stability, fit_material, load_test_csv
+    from shoefem.fe.material_fit_output import write_fit_outputs
+    from shoefem.fe.material_library import d1_for_poisson_ratio
 
     out = Path(args.out)
     if out.exists() and (not out.is_dir() or any(out.iterdir())):

@@ -29,7 +29,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _params(args: argparse.Namespace):
     from shoefem.config import build_params, load_toml, params_to_dict, parse_overrides
-    from shoefem.geometry import LiningParams, MeshSettings, RailParams
+    from shoefem.fe.geometry import LiningParams, MeshSettings, RailParams
 
     config = load_toml(args.config)
     overrides = parse_overrides(args.overrides, [LiningParams, RailParams, MeshSettings])
@@ -45,7 +45,7 @@ def _params(args: argparse.Namespace):
 
 
 def _write_reference(out: Path, final: Path) -> None:
-    from shoefem.geometry import RAIL_SHAPES, LiningParams, MeshSettings, RailParams, write_lining_msh, write_rail_msh
+    from shoefem.fe.geometry import RAIL_SHAPES, LiningParams, MeshSettings, RailParams, write_lining_msh, write_rail_msh
 
     lining = LiningParams()
     for resolution in _REFERENCE_RESOLUTIONS:
@@ -60,7 +60,7 @@ def _write_reference(out: Path, final: Path) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from shoefem.atomic import write_directory_atomically
-    from shoefem.geometry import check_rail_fits
+    from shoefem.fe.geometry import check_rail_fits
 
     if args.reference:  # regenerates the reference set in place (meshes/ holds its README too)
         _write_reference(Path(args.out), Path(args.out))
@@ -74,9 +74,9 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _write_meshes(args, out: Path, lining, rail, settings) -> None:
-    from shoefem.geometry import write_lining_msh, write_rail_msh
-    from shoefem.mesh_quality import check_mesh_quality
-    from shoefem.meshes import load_mesh, save_bodies_png, save_bodies_vtu
+    from shoefem.fe.geometry import write_lining_msh, write_rail_msh
+    from shoefem.fe.mesh_quality import check_mesh_quality
+    from shoefem.fe.meshes import load_mesh, save_bodies_png, save_bodies_vtu
 
     lining_path = write_lining_msh(out / "lining.msh", lining, settings)
     rail_path = write_rail_msh(out / "rail.msh", rail, lining, settings)

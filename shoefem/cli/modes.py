@@ -6,7 +6,7 @@ import json
 
 import numpy as np
 
-from shoefem.car import DOF_NAMES, CarParams, build_car_matrices, compute_modes
+from shoefem.dynamics.car import DOF_NAMES, CarParams, build_car_matrices, compute_modes
 from shoefem.cli._common import add_config_arguments, params_from_args
 
 NAME = "modes"

@@ -23,10 +23,10 @@ def add_arguments(parser) -> None:
 def run(args) -> int:
     import dataclasses
 
-    from shoefem.car import CarParams
-    from shoefem.excitation import ExcitationParams
-    from shoefem.optimize import DesignParams, OptimizeParams, OptimizeSettings, build_problem, solve_optimum
-    from shoefem.optimize_output import export_optimum
+    from shoefem.dynamics.car import CarParams
+    from shoefem.dynamics.excitation import ExcitationParams
+    from shoefem.study.optimize import DesignParams, OptimizeParams, OptimizeSettings, build_problem, solve_optimum
+    from shoefem.study.optimize_output import export_optimum
 
     params, settings, design, car, excitation = params_from_args(
         args, [OptimizeParams, OptimizeSettings, DesignParams, CarParams, ExcitationParams])

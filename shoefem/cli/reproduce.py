@@ -24,7 +24,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import time
 
-    from shoefem.reproduce import run_reproduction
+    from shoefem.reproduce.pipeline import run_reproduction
 
     if args.store:
         raise ValueError("reproduce keeps its store in OUT/store; --store is not used")

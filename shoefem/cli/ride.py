@@ -6,7 +6,7 @@ import dataclasses
 import sys
 
 from shoefem.cli._dynamics import add_dynamics_arguments, dynamics_from_args, progress_bar
-from shoefem.control import CONTROLLERS
+from shoefem.dynamics.control import CONTROLLERS
 
 NAME = "ride"
 HELP = "simulate the car's transverse vibration over the rails; write response.csv, metrics.json, response.png"
@@ -21,7 +21,7 @@ def add_arguments(parser) -> None:
 
 def run(args) -> int:
     from shoefem.atomic import write_directory_atomically
-    from shoefem.response import export_ride, run_ride
+    from shoefem.dynamics.ride_run import export_ride, run_ride
 
     car, excitation, settings, lining, control = dynamics_from_args(args)
     if args.control:

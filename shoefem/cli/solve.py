@@ -31,7 +31,7 @@ class CaseOptions:
     Parameters
     ----------
     material : str
-        Name in ``shoefem.material_library.MATERIAL_LIBRARY``, or a ``.toml`` file with a
+        Name in ``shoefem.fe.material_library.MATERIAL_LIBRARY``, or a ``.toml`` file with a
         ``[material]`` table (as ``shoefem fit-material`` writes); constants given in the
         ``[material]`` table of ``--config`` or by ``--set c10_pa=...`` win over it.
     rigid_rail : bool
@@ -47,7 +47,7 @@ class CaseOptions:
     formulation: str = "mixed"
 
     def __post_init__(self):
-        from shoefem.material_library import get_material
+        from shoefem.fe.material_library import get_material
 
         if not str(self.material).endswith(".toml"):
             get_material(self.material)
@@ -76,11 +76,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _classes():
-    from shoefem.contact import ContactParams
-    from shoefem.geometry import LiningParams, MeshSettings, RailParams
-    from shoefem.material_library import MaterialParams
-    from shoefem.roller import LoadSteps
-    from shoefem.solver import SolverSettings
+    from shoefem.fe.contact import ContactParams
+    from shoefem.fe.geometry import LiningParams, MeshSettings, RailParams
+    from shoefem.fe.material_library import MaterialParams
+    from shoefem.fe.roller import LoadSteps
+    from shoefem.fe.solver import SolverSettings
 
     return [LiningParams, RailParams, MeshSettings, ContactParams, LoadSteps, SolverSettings, CaseOptions,
             MaterialParams]
@@ -88,7 +88,7 @@ def _classes():
 
 def lining_material(params):
     """The lining rubber of a solve: the ``[material]`` constants if given, else ``[case] material``."""
-    from shoefem.material_library import resolve_material
+    from shoefem.fe.material_library import resolve_material
 
     return resolve_material(params["case"].material, params["material"])
 
@@ -108,7 +108,7 @@ def _flag_overrides(args) -> dict[str, dict]:
 
 def _params(args) -> dict[str, object]:
     from shoefem.config import build_params, load_toml, params_to_dict, parse_overrides
-    from shoefem.geometry import MeshSettings
+    from shoefem.fe.geometry import MeshSettings
 
     classes = _classes()
     config = load_toml(args.config)
@@ -146,8 +146,8 @@ def format_case_toml(params: dict[str, object]) -> str:
 
 
 def _solve(params):
-    from shoefem.geometry import build_lining_mesh, build_rail_mesh, check_rail_fits
-    from shoefem.roller import build_roller_model, solve_roller
+    from shoefem.fe.geometry import build_lining_mesh, build_rail_mesh, check_rail_fits
+    from shoefem.fe.roller import build_roller_model, solve_roller
 
 
     case, lining, rail, mesh = params["case"], params["lining"], params["rail"], params["mesh"]
@@ -164,10 +164,10 @@ def _solve(params):
 
 
 def _write_results(folder: Path, params, model, result, warp: float) -> None:
-    from shoefem.geometry import LINING
-    from shoefem.post import compute_summary, export_curve_csv, export_fields, export_summary_json
-    from shoefem.post_figures import save_curve_png, save_deformed_lining_png
-    from shoefem.store import code_version
+    from shoefem.fe.geometry import LINING
+    from shoefem.fe.post import compute_summary, export_curve_csv, export_fields, export_summary_json
+    from shoefem.fe.post_figures import save_curve_png, save_deformed_lining_png
+    from shoefem.study.store import code_version
 
     (folder / "case.toml").write_text(format_case_toml(params))
     export_curve_csv(folder / "curve.csv", result)
@@ -189,7 +189,7 @@ def _write_results(folder: Path, params, model, result, warp: float) -> None:
 def _resolved_material_table(params):
     """The ``[material]`` table with the lining's constants in full (case.toml then repeats
     the run without the library or the material file); says which rubber is used."""
-    from shoefem.material_library import material_params_of
+    from shoefem.fe.material_library import material_params_of
 
     material = lining_material(params)
     flag = " [hardness ASSUMED by shoefem, not measured]" if material.assumed else ""
@@ -201,8 +201,8 @@ def _resolved_material_table(params):
 
 def run(args: argparse.Namespace) -> int:
     from shoefem.atomic import write_directory_atomically
-    from shoefem.post import compute_summary
-    from shoefem.solver import SolveError
+    from shoefem.fe.post import compute_summary
+    from shoefem.fe.solver import SolveError
 
     out = Path(args.out)
     check_new_output(out, args.overwrite)

@@ -28,7 +28,7 @@ def add_cluster_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def cluster_from_args(args):
-    from shoefem.studies import ClusterSettings
+    from shoefem.study.runner import ClusterSettings
 
     return ClusterSettings(executor="serial" if args.serial else "dask", workers=args.workers,
                            scheduler_address=args.scheduler, scheduler_file=args.scheduler_file)
@@ -56,13 +56,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from shoefem.config import build_params, load_toml, parse_overrides
-    from shoefem.contact import ContactParams
-    from shoefem.geometry import LiningParams, RailParams
-    from shoefem.material_library import MaterialParams
-    from shoefem.roller import LoadSteps
-    from shoefem.studies import run_study
-    from shoefem.study_cases import FECase, build_fe_study, read_study_table, run_fe_case
-    from shoefem.study_output import write_study
+    from shoefem.fe.contact import ContactParams
+    from shoefem.fe.geometry import LiningParams, RailParams
+    from shoefem.fe.material_library import MaterialParams
+    from shoefem.fe.roller import LoadSteps
+    from shoefem.study.runner import run_study
+    from shoefem.study.cases import FECase, build_fe_study, read_study_table, run_fe_case
+    from shoefem.study.output import write_study
 
     check_resumable_output(args.out, ("store", "study.json"), "study")
     config = load_toml(args.config)

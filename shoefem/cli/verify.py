@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from shoefem.linsolve import LINEAR_SOLVERS
+from shoefem.fe.linsolve import LINEAR_SOLVERS
 
 NAME = "verify"
 HELP = "verification cases of the FE solver (block: compressed rubber block)"
@@ -33,8 +33,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from shoefem.solver import LoadSteps, SolverSettings
-    from shoefem.verification import BlockParams, run_block
+    from shoefem.fe.solver import LoadSteps, SolverSettings
+    from shoefem.fe.verification import BlockParams, run_block
 
     params = BlockParams(size_m=tuple(args.size_m), divisions=tuple(args.divisions), model=args.model,
                          c10_pa=args.c10_pa, c01_pa=args.c01_pa, c20_pa=args.c20_pa, c30_pa=args.c30_pa,

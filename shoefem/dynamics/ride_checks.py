@@ -1,0 +1,133 @@
+"""Guard rails of a ride: is the time grid fine and long enough for the model, the Wd
+band and the rail? (docs/cli.md, "Guard rails of a ride")
+
+Rules, with h the time step, T the duration and v the speed:
+
+- **Model**: h <= 1 / (20 f_max), f_max the car's highest undamped natural frequency
+  (with a nonlinear lining, of the car linearised at the preload). Average-acceleration
+  Newmark (gamma = 1/2, beta = 1/4) is the trapezoidal rule: it has no amplitude error
+  and stretches a period T_n to T_n (w h / 2) / arctan(w h / 2); at 20 steps per period
+  that is +0.82 % (:func:`newmark_period_error`), the accuracy this project asks of a ride.
+- **Wd band**: h <= 1 / (2 x 100 Hz) = 5 ms, so that the record's Nyquist frequency
+  reaches the upper edge f2 = 100 Hz of the ISO 2631-1 Wd weighting the metrics use.
+- **Rail**: the rail's shortest feature is passed in at least 20 steps, as the modes
+  are: ``profile`` (samples every s joined by a spline, shortest wave 2 s):
+  v h <= 2 s / 20; ``sine``: v h <= wavelength / 20; ``bump``: v h <= length / 20;
+  ``file`` (linear between measured points): v h <= the smallest height spacing, so
+  that no measured point is stepped over (it would alias). ``white-noise`` and
+  ``impulse`` are defined on the time grid itself and have no rule.
+- **Duration**: T >= max(1 / 0.4 Hz, 3 / f_min) = 2.5 s for the reference car: one
+  period of the Wd band's lower edge f1 = 0.4 Hz and three periods of the lowest mode.
+
+:func:`check_ride_grid` returns the broken rules as one-line messages, each naming the
+limit, so that a caller can refuse (the default of every command that integrates) or,
+where the user insists, warn.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from typing import Iterable, NamedTuple
+
+import numpy as np
+
+from shoefem.dynamics.car import CarParams, compute_natural_frequencies
+from shoefem.dynamics.excitation import ExcitationParams, load_rail_profile
+from shoefem.dynamics.ride_metrics import WD_F1_HZ, WD_F2_HZ
+
+STEPS_PER_PERIOD = 20
+LOWEST_MODE_PERIODS = 3
+
+
+class GridProblem(NamedTuple):
+    """One broken rule: ``kind`` is ``"time_step"`` or ``"duration"``."""
+
+    kind: str
+    message: str
+
+
+def newmark_period_error(steps_per_period: float) -> float:
+    """Relative period elongation of average-acceleration Newmark (the trapezoidal rule)
+    on an undamped oscillator integrated with ``steps_per_period`` steps per period."""
+    half = math.pi / steps_per_period  # w h / 2
+    return half / math.atan(half) - 1.0
+
+
+def _excitation_limit_s(excitation: ExcitationParams, speed_m_s: float) -> tuple[float, str] | None:
+    kind, v = excitation.kind, speed_m_s
+    if kind == "profile":
+        length, what = 2.0 * excitation.profile_spacing_m, f"2 x profile_spacing_m = {2 * excitation.profile_spacing_m:g} m"
+    elif kind == "sine":
+        length, what = excitation.wavelength_m, f"wavelength_m = {excitation.wavelength_m:g} m"
+    elif kind == "bump":
+        length, what = excitation.bump_length_m, f"bump_length_m = {excitation.bump_length_m:g} m"
+    elif kind == "file":
+        heights, _ = load_rail_profile(excitation.profile_file)
+        spacing = float(np.min(np.diff(heights)))
+        return spacing / v, (f"the smallest height spacing {spacing:g} m of {excitation.profile_file!r} "
+                             f"(a step must not pass over a measured point) at speed_m_s={v:g}")
+    else:
+        return None
+    return length / (STEPS_PER_PERIOD * v), f"{STEPS_PER_PERIOD} steps over {what} at speed_m_s={v:g}"
+
+
+def check_ride_grid(cars: CarParams | Iterable[CarParams], excitation: ExcitationParams, settings, *,
+                    lining=None) -> list[GridProblem]:
+    """The rules of the module docstring that ``settings`` (a ``RideSettings``) breaks.
+
+    Parameters
+    ----------
+    cars
+        The car, or every car of a sweep (the rules hold for each).
+    excitation
+        The rails.
+    settings
+        ``time_step_s``, ``duration_s``, ``speed_m_s``.
+    lining
+        The nonlinear roller pair (``shoefem.curve.lining_curve.RollerPair``) or None: the car is
+        then linearised at its preload.
+    """
+    cars = [cars] if isinstance(cars, CarParams) else list(cars)
+    if lining is not None:
+        cars = [replace(car, lining_stiffness_n_per_m=lining.linear_stiffness_n_per_m) for car in cars]
+    frequencies = [compute_natural_frequencies(car) for car in cars]
+    f_max = max(float(f[-1]) for f in frequencies)
+    f_min = min(float(f[0]) for f in frequencies)
+    h, duration = settings.time_step_s, settings.duration_s
+    problems = []
+    limit = 1.0 / (STEPS_PER_PERIOD * f_max)
+    if h > limit:
+        problems.append(GridProblem("time_step", (
+            f"time_step_s={h:g} exceeds {limit:.4g} s = 1/({STEPS_PER_PERIOD} x {f_max:.4g} Hz), "
+            f"{STEPS_PER_PERIOD} steps per period of the highest natural frequency (Newmark period error "
+            f"{newmark_period_error(STEPS_PER_PERIOD):.2%}; {newmark_period_error(1.0 / (h * f_max)):.2%} "
+            "at this step)")))
+    limit = 1.0 / (2.0 * WD_F2_HZ)
+    if h > limit:
+        problems.append(GridProblem("time_step", (
+            f"time_step_s={h:g} exceeds {limit:.4g} s = 1/(2 x {WD_F2_HZ:g} Hz): the record must reach the "
+            "upper edge of the Wd band")))
+    rail = _excitation_limit_s(excitation, settings.speed_m_s)
+    if rail is not None and h > rail[0]:
+        problems.append(GridProblem("time_step", (
+            f"time_step_s={h:g} exceeds {rail[0]:.4g} s, {rail[1]} (excitation {excitation.kind})")))
+    limit = max(1.0 / WD_F1_HZ, LOWEST_MODE_PERIODS / f_min)
+    if duration < limit:
+        problems.append(GridProblem("duration", (
+            f"duration_s={duration:g} is below {limit:.4g} s = max(1/{WD_F1_HZ:g} Hz, {LOWEST_MODE_PERIODS} "
+            f"periods of the lowest natural frequency {f_min:.4g} Hz)")))
+    return problems
+
+
+def enforce_ride_grid(problems: Iterable[GridProblem], *, allow_coarse_time_step: bool = False,
+                      allow_short_duration: bool = False, warn=None) -> None:
+    """Raise ``ValueError`` on the first problem not allowed; pass the allowed ones to
+    ``warn`` (a callable taking one line)."""
+    allowed = {"time_step": allow_coarse_time_step, "duration": allow_short_duration}
+    flags = {"time_step": "--allow-coarse-time-step", "duration": "--allow-short-duration"}
+    for problem in problems:
+        if not allowed[problem.kind]:
+            raise ValueError(f"{problem.message}; refused (pass {flags[problem.kind]} to run anyway)")
+        if warn is not None:
+            warn(f"warning: {problem.message}")

@@ -1,0 +1,3 @@
+"""The reproduction of the study: the pipeline, its checks, tables and figures
+(docs/theory.md).
+"""

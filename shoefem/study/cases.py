@@ -1,0 +1,280 @@
+"""The case types of studies and their pure case functions.
+
+- :class:`FECase` / :func:`run_fe_case`: one lining design pushed by its rail
+  (:func:`shoefem.fe.roller.run_roller`); the result's table is the force-deflection curve.
+- :class:`RideCase` / :func:`run_ride_case`: one ride of the 8-DOF car (linear lining,
+  or the nonlinear roller pair from a lookup table) and its natural frequencies; cheap,
+  so it also exercises the study machinery in tests.
+
+Study axes are field paths of the case (``lining.thickness_m``); :data:`FE_AXES` names
+the ones the ``study`` command offers.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from shoefem.dynamics.car import CarParams, compute_natural_frequencies
+from shoefem.fe.contact import ContactParams
+from shoefem.dynamics.excitation import ExcitationParams
+from shoefem.fe.geometry import LiningParams, MeshSettings, RailParams
+from shoefem.curve.lining_curve import DEFAULT_PRELOAD_N, LiningCurve, RollerPair
+from shoefem.fe.material_library import MATERIAL_LIBRARY, MaterialParams, get_material, load_material
+from shoefem.fe.materials import RUBBER_TYPES, NeoHookean, Rubber
+from shoefem.fe.mesh_density import RESOLUTIONS
+from shoefem.dynamics.ride_run import RideSettings, run_ride
+from shoefem.fe.roller import LoadSteps, run_roller
+from shoefem.fe.solver import SolverSettings
+from shoefem.study.runner import CaseResult, expand_grid, expand_sweeps
+from shoefem.validation import check_nonnegative, check_positive
+
+FORMULATIONS = ("mixed", "full")
+
+#: CLI axis name -> (FECase field path, value type, meaning)
+FE_AXES = {
+    "material": ("material", str, "lining material (library name, or a [material] .toml file)"),
+    "thickness_m": ("lining.thickness_m", float, "lining thickness, m"),
+    "friction": ("contact.friction_coefficient", float, "Coulomb friction coefficient"),
+    "rail_shape": ("rail.shape", str, "rail face: flat, inclined, concave"),
+    "incline_axis": ("rail.incline_axis", str, "axis of an inclined rail's tilt: across, along"),
+    "force_n": ("load.force_n", float, "target contact force, N"),
+    "mesh": ("mesh_preset", str, "mesh preset: coarse, medium, fine, study"),
+    "c10_pa": ("c10_pa", float, "user Neo-Hookean C10, Pa (with d1_per_pa)"),
+    "d1_per_pa": ("d1_per_pa", float, "user Neo-Hookean D1, 1/Pa (with c10_pa)"),
+    "shore_a": ("shore_a", float, "Shore A hardness, Neo-Hookean by Gent's relation (docs/materials.md)"),
+}
+
+
+@dataclass(frozen=True, kw_only=True)
+class FECase:
+    """One FE case of a lining study.
+
+    Parameters
+    ----------
+    lining, rail, contact, load, settings
+        As for :func:`shoefem.fe.roller.run_roller`; ``contact.friction_coefficient`` is the
+        friction of the case; ``load`` defaults to force control up to 100 N.
+    material : str or rubber
+        A name of :data:`shoefem.fe.material_library.MATERIAL_LIBRARY`, a ``.toml`` file with a
+        ``[material]`` table (read at once: the case holds its constants), a rubber object
+        (NeoHookean, MooneyRivlin, Yeoh), or the label of the user's constants below.
+    c10_pa, d1_per_pa : float
+        User Neo-Hookean constants (Pa, 1/Pa); 0 = take ``material``.
+    shore_a : float
+        Shore A hardness (10-90) instead: Neo-Hookean by Gent's relation; 0 = not given.
+    mesh_preset : str
+        Mesh resolution preset (``coarse``, ``medium``, ``fine``, ``study``).
+    rigid_rail : bool
+        Rigid analytic rail face instead of the meshed steel rail.
+    formulation : str
+        ``mixed`` (Q1/P0) or ``full`` integration.
+    """
+
+    lining: LiningParams = field(default_factory=LiningParams)
+    rail: RailParams = field(default_factory=RailParams)
+    contact: ContactParams = field(default_factory=ContactParams)
+    # to 100 N: twice the roller pair's default 50 N preload, so that the curve covers the
+    # pair's working range when it is exported as the ride's lining
+    load: LoadSteps = field(default_factory=lambda: LoadSteps(control="force", force_n=100.0,
+                                                              approach_m=4.0e-3, steps=8))
+    settings: SolverSettings = field(default_factory=SolverSettings)
+    material: str | Rubber = "study-rubber"
+    c10_pa: float = 0.0
+    d1_per_pa: float = 0.0
+    shore_a: float = 0.0
+    mesh_preset: str = "coarse"
+    rigid_rail: bool = False
+    formulation: str = "mixed"
+
+    def __post_init__(self):
+        if isinstance(self.material, str) and self.material.endswith(".toml"):
+            object.__setattr__(self, "material", load_material(self.material))
+        elif not isinstance(self.material, (str, *RUBBER_TYPES)):
+            raise ValueError(f"material must be a library name, a .toml file or a rubber, got {self.material!r}")
+        check_nonnegative("c10_pa", self.c10_pa)
+        check_nonnegative("d1_per_pa", self.d1_per_pa)
+        check_nonnegative("shore_a", self.shore_a)
+        if (self.c10_pa > 0.0) != (self.d1_per_pa > 0.0):
+            raise ValueError("give both c10_pa and d1_per_pa for user constants, or neither")
+        if self.c10_pa > 0.0 and self.shore_a > 0.0:
+            raise ValueError("give c10_pa and d1_per_pa, or shore_a, not both")
+        if self.c10_pa == 0.0 and self.shore_a == 0.0 and isinstance(self.material, str) \
+                and self.material not in MATERIAL_LIBRARY:
+            raise ValueError(f"unknown material {self.material!r}; known: {', '.join(sorted(MATERIAL_LIBRARY))}"
+                             " (or a .toml file, or give c10_pa and d1_per_pa, or shore_a)")
+        self.lining_material
+        if self.mesh_preset not in RESOLUTIONS:
+            raise ValueError(f"mesh_preset must be one of {', '.join(RESOLUTIONS)}, got {self.mesh_preset!r}")
+        if self.formulation not in FORMULATIONS:
+            raise ValueError(f"formulation must be one of {', '.join(FORMULATIONS)}, got {self.formulation!r}")
+        if not isinstance(self.rigid_rail, bool):
+            raise ValueError(f"rigid_rail must be true or false, got {self.rigid_rail!r}")
+
+    @property
+    def lining_material(self) -> Rubber:
+        """The lining rubber: user constants, hardness, rubber object or library entry."""
+        if self.c10_pa > 0.0:
+            return NeoHookean(c10_pa=self.c10_pa, d1_per_pa=self.d1_per_pa, name=str(self.material),
+                              source="user constants")
+        if self.shore_a > 0.0:
+            return MaterialParams(shore_a=self.shore_a).build()
+        return get_material(self.material) if isinstance(self.material, str) else self.material
+
+    neo_hookean = lining_material     # the name before Mooney-Rivlin and Yeoh
+
+
+def run_fe_case(case: FECase) -> CaseResult:
+    """Push the rail into the lining; summary and the curve (``deflection_m``, ``force_n``,
+    ``tangent_stiffness_n_per_m``, ``max_deformation_m`` per converged state)."""
+    clock = time.perf_counter()
+    result = run_roller(lining=case.lining, rail=case.rail, mesh=MeshSettings.preset(case.mesh_preset),
+                        material=case.lining_material, contact=case.contact, load=case.load,
+                        settings=case.settings, rigid_rail=case.rigid_rail,
+                        formulation=case.formulation, progress=False)
+    summary = {
+        "max_time_varying_stiffness_n_per_m": result.max_time_varying_stiffness_n_per_m,
+        "secant_stiffness_n_per_m": result.secant_stiffness_n_per_m,
+        "final_force_n": float(result.force_n[-1]),
+        "final_approach_m": float(result.approach_m[-1]),
+        "max_deformation_m": float(result.max_deformation_m[-1]),
+        "newton_iterations": int(result.iterations.sum()),
+        "cutbacks": int(result.cutbacks),
+        "youngs_modulus_pa": float(case.lining_material.youngs_modulus_pa),
+        "material_model": case.lining_material.model,
+        "material_hardness_assumed": case.lining_material.assumed,
+        "material_source": case.lining_material.source,
+    }
+    table = {"step": np.arange(result.force_n.size), "deflection_m": result.approach_m,
+             "force_n": result.force_n, "tangent_stiffness_n_per_m": result.tangent_stiffness_n_per_m,
+             "max_deformation_m": result.max_deformation_m}
+    return CaseResult(summary=summary, table=table, seconds=time.perf_counter() - clock)
+
+
+@dataclass(frozen=True, kw_only=True)
+class RideCase:
+    """One ride of the car model.
+
+    Parameters
+    ----------
+    car, excitation, settings
+        As for :func:`shoefem.dynamics.ride_run.run_ride`.
+    lining_table : str
+        A lookup/curve file for the nonlinear lining ("" = the linear lining of ``car``).
+    lining_case : str
+        The case key within ``lining_table`` ("" = its only case).
+    lining_deflection_m, lining_force_n : tuple of float
+        The nonlinear lining's curve itself (m, N), instead of a file: the case's key
+        then follows the curve's numbers, not a file name.
+    preload_n : float
+        Roller preload of the nonlinear lining, N.
+    keep_history : bool
+        Return the floor acceleration's time history as the result's table.
+    """
+
+    car: CarParams = field(default_factory=CarParams)
+    excitation: ExcitationParams = field(default_factory=ExcitationParams)
+    settings: RideSettings = field(default_factory=RideSettings)
+    lining_table: str = ""
+    lining_case: str = ""
+    lining_deflection_m: tuple[float, ...] = ()
+    lining_force_n: tuple[float, ...] = ()
+    preload_n: float = DEFAULT_PRELOAD_N
+    keep_history: bool = True
+
+    def __post_init__(self):
+        check_positive("preload_n", self.preload_n)
+        if self.lining_table and self.lining_deflection_m:
+            raise ValueError("give lining_table or lining_deflection_m/lining_force_n, not both")
+        if len(self.lining_deflection_m) != len(self.lining_force_n):
+            raise ValueError("lining_deflection_m and lining_force_n differ in length")
+
+
+def ride_lining(case: RideCase) -> RollerPair | None:
+    """The nonlinear roller pair of ``case``, or None for the linear lining."""
+    if case.lining_deflection_m:
+        curve = LiningCurve(deflection_m=np.array(case.lining_deflection_m),
+                            force_n=np.array(case.lining_force_n), source="ride case")
+    elif case.lining_table:
+        from shoefem.study.lookup import load_lookup
+
+        curve = load_lookup(case.lining_table, case=case.lining_case or None)
+    else:
+        return None
+    return RollerPair(curve=curve, preload_n=case.preload_n)
+
+
+def run_ride_case(case: RideCase) -> CaseResult:
+    """Ride metrics, natural frequencies (of the linear or linearised lining) and the
+    floor acceleration's time history (``t_s``, ``a_floor_m_s2``)."""
+    clock = time.perf_counter()
+    lining = ride_lining(case)
+    ride = run_ride(case.car, case.excitation, case.settings, lining=lining)
+    car = case.car
+    if lining is not None:
+        from dataclasses import replace
+
+        car = replace(car, lining_stiffness_n_per_m=lining.linear_stiffness_n_per_m)
+    frequencies = compute_natural_frequencies(car)
+    summary: dict[str, Any] = dict(ride.summary())
+    summary.update({f"natural_frequency_{i + 1}_hz": float(f) for i, f in enumerate(frequencies)})
+    summary["lining_stiffness_n_per_m"] = float(car.lining_stiffness_n_per_m)
+    if not all(math.isfinite(float(v)) for v in summary.values() if not isinstance(v, bool)):
+        raise ValueError("the ride produced non-finite metrics")
+    table = {"t_s": ride.t_s, "a_floor_m_s2": ride.a_floor_m_s2} if case.keep_history else {}
+    return CaseResult(summary=summary, table=table, seconds=time.perf_counter() - clock)
+
+
+CASE_FIELDS = ("material", "c10_pa", "d1_per_pa", "shore_a", "mesh_preset", "rigid_rail", "formulation")
+
+
+def build_fe_study(base: FECase, values: Mapping[str, Sequence[Any]], *,
+                   sweeps: bool = False) -> tuple[list[FECase], dict[str, str]]:
+    """The cases of an FE study and its axes (name -> field path).
+
+    Parameters
+    ----------
+    base
+        The case every other is a ``replace``d copy of.
+    values
+        Axis name of :data:`FE_AXES` -> its values (strings are converted).
+    sweeps
+        One-at-a-time sweeps about ``base`` (the study's §4) instead of the full grid.
+    """
+    unknown = sorted(set(values) - set(FE_AXES))
+    if unknown:
+        raise ValueError(f"unknown study axis {', '.join(unknown)}; known: {', '.join(FE_AXES)}")
+    axes = {name: FE_AXES[name][0] for name in values}
+    converted = {}
+    for name, items in values.items():
+        kind = FE_AXES[name][1]
+        try:
+            converted[axes[name]] = [kind(item) for item in items]
+        except ValueError:
+            raise ValueError(f"study axis {name} takes {kind.__name__} values, got {list(items)!r}") from None
+    cases = expand_sweeps(base, converted) if sweeps else expand_grid(base, converted)
+    return cases, axes
+
+
+def read_study_table(config: Mapping[str, Any]) -> tuple[dict[str, list], dict[str, Any], bool]:
+    """Split a study file's ``[study]`` table into (axes, base FECase fields, sweeps).
+
+    A list under an axis name of :data:`FE_AXES` is an axis; ``sweeps = true`` asks for
+    one-at-a-time sweeps; scalars named as :data:`CASE_FIELDS` set the base case.
+    """
+    table = dict(config.get("study", {}))
+    sweeps = bool(table.pop("sweeps", False))
+    axes, fields = {}, {}
+    for name, value in table.items():
+        if name in FE_AXES and isinstance(value, list):
+            axes[name] = value
+        elif name in CASE_FIELDS:
+            fields[name] = value
+        else:
+            raise ValueError(f"[study] {name} = {value!r}: expected a list for one of {', '.join(FE_AXES)}, "
+                             f"a scalar of {', '.join(CASE_FIELDS)} or sweeps")
+    return axes, fields, sweeps

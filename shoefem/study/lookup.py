@@ -1,0 +1,141 @@
+"""The stiffness lookup table: the force-deflection curves of a study's cases, for the ride.
+
+CSV (pandas and spreadsheets read it with ``comment="#"``)::
+
+    # shoefem stiffness lookup table, code 0.1.0+1a2b3c4d5e6f
+    # case 3f2a9c0d1e4b5a67 {"label": "thickness_m=0.008", "params": {...}}
+    case,deflection_m,force_n,tangent_stiffness_n_per_m
+    3f2a9c0d1e4b5a67,0.0,0.0,59000.1
+    ...
+
+one ``#`` line per case with its label and full parameters (JSON), then one row per
+converged load step. The JSON file holds the same: ``{"code_version", "cases": [{"case",
+"label", "params", "deflection_m", "force_n", "tangent_stiffness_n_per_m"}]}``.
+``deflection_m`` is the rail's approach, i.e. the lining's compression.
+
+:func:`load_lookup` reads either into a :class:`shoefem.curve.lining_curve.LiningCurve`, the
+nonlinear lining of the 8-DOF model (``shoefem ride --lining-table FILE --case KEY``).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+from typing import NamedTuple, Sequence
+
+import numpy as np
+
+from shoefem.atomic import write_text_atomically
+from shoefem.curve.lining_curve import LiningCurve, load_lining_curve
+
+COLUMNS = ("deflection_m", "force_n", "tangent_stiffness_n_per_m")
+
+
+class LookupEntry(NamedTuple):
+    """One case's curve: its key, a short label, its parameters and the columns."""
+
+    case: str
+    label: str
+    params: dict
+    deflection_m: np.ndarray
+    force_n: np.ndarray
+    tangent_stiffness_n_per_m: np.ndarray
+
+
+def lookup_paths(out: str | Path) -> tuple[Path, Path]:
+    """``(FILE.csv, FILE.json)`` for ``--out FILE`` with or without a suffix."""
+    out = Path(out)
+    stem = out.with_suffix("") if out.suffix.lower() in (".csv", ".json") else out
+    return stem.with_name(stem.name + ".csv"), stem.with_name(stem.name + ".json")
+
+
+def export_lookup(entries: Sequence[LookupEntry], out: str | Path, *, code_version: str = "") -> tuple[Path, Path]:
+    """Write the CSV and JSON lookup tables (atomically); returns their paths."""
+    if not entries:
+        raise ValueError("the lookup table needs at least one finished case")
+    csv_path, json_path = lookup_paths(out)
+    csv_path.parent.mkdir(parents=True, exist_ok=True)
+    lines = [f"# shoefem stiffness lookup table, code {code_version or 'unknown'}",
+             "# deflection_m: lining compression (rail approach), m; force_n: contact force, N;"
+             " tangent_stiffness_n_per_m: dF/d, N/m"]
+    for entry in entries:
+        meta = json.dumps({"label": entry.label, "params": entry.params}, sort_keys=True)
+        lines.append(f"# case {entry.case} {meta}")
+    lines.append(",".join(("case", *COLUMNS)))
+    for entry in entries:
+        for row in zip(entry.deflection_m, entry.force_n, entry.tangent_stiffness_n_per_m):
+            lines.append(",".join([entry.case, *(repr(float(x)) for x in row)]))
+    records = [{"case": e.case, "label": e.label, "params": e.params,
+                **{name: np.asarray(getattr(e, name), dtype=float).tolist() for name in COLUMNS}}
+               for e in entries]
+    for path, text in ((csv_path, "\n".join(lines) + "\n"),
+                       (json_path, json.dumps({"code_version": code_version, "cases": records}, indent=1) + "\n")):
+        write_text_atomically(path, text)
+    return csv_path, json_path
+
+
+def solve_lookup_entries(solve_dir: str | Path) -> list[LookupEntry]:
+    """The curve of a ``shoefem solve`` folder (``curve.csv`` and ``case.toml``) as one
+    lookup entry; its key is the first 16 hex digits of the SHA-256 of ``case.toml``,
+    so the same case gives the same key."""
+    import hashlib
+    import tomllib
+
+    folder = Path(solve_dir)
+    curve_path, case_path = folder / "curve.csv", folder / "case.toml"
+    if not (curve_path.is_file() and case_path.is_file()):
+        raise FileNotFoundError(f"{str(folder)!r} holds no solve (curve.csv and case.toml); "
+                                "run `shoefem solve` first")
+    text = case_path.read_bytes()
+    with curve_path.open(newline="") as stream:
+        rows = list(csv.DictReader(stream))
+    missing = [name for name in COLUMNS if not rows or name not in rows[0]]
+    if missing:
+        raise ValueError(f"{str(curve_path)!r} lacks column(s) {', '.join(missing)}")
+    columns = {name: np.array([float(row[name]) for row in rows]) for name in COLUMNS}
+    LiningCurve(deflection_m=columns["deflection_m"], force_n=columns["force_n"], source=repr(str(curve_path)))
+    params = tomllib.loads(text.decode())
+    label = "solve " + " ".join(f"{k}={params.get('case', {}).get(k)}" for k in ("material", "rigid_rail"))
+    return [LookupEntry(case=hashlib.sha256(text).hexdigest()[:16], label=label, params=params, **columns)]
+
+
+def read_lookup_json(path: str | Path) -> list[LookupEntry]:
+    """All entries of a JSON lookup table."""
+    data = json.loads(Path(path).read_text())
+    try:
+        return [LookupEntry(case=r["case"], label=r.get("label", ""), params=r.get("params", {}),
+                            **{name: np.asarray(r[name], dtype=float) for name in COLUMNS})
+                for r in data["cases"]]
+    except (KeyError, TypeError) as error:
+        raise ValueError(f"lookup table {str(path)!r} is not a shoefem lookup JSON (missing {error})") from None
+
+
+def load_lookup(path: str | Path, *, case: str | None = None) -> LiningCurve:
+    """The lining curve of case ``case`` (required when the table has several) from a
+    lookup CSV or JSON, a plain ``deflection_m,force_n`` CSV (``curve.csv`` of a solve),
+    or the output folder of ``shoefem study`` or ``shoefem solve`` itself."""
+    path = Path(path)
+    if path.is_dir():
+        if (path / "study.json").is_file():
+            from shoefem.study.output import lookup_entries
+
+            entries = lookup_entries(path)[0]
+        else:
+            entries = solve_lookup_entries(path)
+    elif not path.is_file():
+        raise FileNotFoundError(f"lining table {str(path)!r} does not exist")
+    elif path.suffix.lower() != ".json":
+        return load_lining_curve(path, case=case)
+    else:
+        entries = read_lookup_json(path)
+    keys = [entry.case for entry in entries]
+    if not entries:
+        raise ValueError(f"lining table {str(path)!r} holds no finished case")
+    if case is None and len(entries) > 1:
+        raise ValueError(f"lining table {str(path)!r} holds several cases ({', '.join(keys)}); choose one")
+    chosen = entries[0] if case is None else next((e for e in entries if e.case == case), None)
+    if chosen is None:
+        raise ValueError(f"lining table {str(path)!r} has no case {case!r}; cases: {', '.join(keys)}")
+    return LiningCurve(deflection_m=chosen.deflection_m, force_n=chosen.force_n,
+                       source=f"{str(path)!r} case {chosen.case!r}")
