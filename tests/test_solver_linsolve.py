@@ -31,6 +31,7 @@ def test_auto_picks_by_size(tangent):
     K, _, coordinates = tangent
     assert make_linear_solver("auto", n_dofs=1_000, coordinates=coordinates).name == "pardiso"
     assert make_linear_solver("auto", n_dofs=50_000, coordinates=coordinates).name == "pardiso-pcg"
+    assert make_linear_solver("auto", n_dofs=50_000, coordinates=coordinates, contact=True).name == "pardiso"
     assert make_linear_solver("auto", n_dofs=500_000, coordinates=coordinates).name == "amg-cg"
 
 

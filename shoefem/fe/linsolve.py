@@ -583,11 +583,16 @@ class AmgGmresSolver(AmgCgSolver):
 
 
 def make_linear_solver(name: str = "auto", *, n_dofs: int, coordinates: np.ndarray | None = None,
-                       krylov_rtol: float = 1e-6, symmetric: bool = True) -> LinearSolver:
+                       krylov_rtol: float = 1e-6, symmetric: bool = True, contact: bool = False) -> LinearSolver:
     """The linear solver called ``name`` (one of :data:`LINEAR_SOLVERS`).
 
-    ``auto`` takes pardiso (scipy when pypardiso is missing) below ``AUTO_KRYLOV_DOFS``
-    unknowns and amg-cg above; ``coordinates`` (N, 3) are needed by amg-cg.
+    ``auto`` takes pardiso (scipy when pypardiso is missing) below ``AUTO_REUSE_DOFS``
+    unknowns, pardiso-pcg up to ``AUTO_KRYLOV_DOFS`` and amg-cg above; ``coordinates``
+    (N, 3) are needed by amg-cg. With ``contact`` (a tangent whose contact set changes
+    between iterations) ``auto`` factorises afresh up to ``AUTO_KRYLOV_DOFS``: an old
+    factor preconditions poorly once the set changed, and on the fine roller (111,843
+    unknowns, 50 N) pardiso-pcg took 86 Newton iterations with 10 failed line searches
+    and 316 s against PARDISO's 74, none and 275 s (docs/fe.md).
 
     ``symmetric=False`` (frictional contact) asks for a solver of unsymmetric matrices:
     ``auto`` gives PARDISO's unsymmetric LU (SuperLU without pypardiso) up to
@@ -623,7 +628,7 @@ def make_linear_solver(name: str = "auto", *, n_dofs: int, coordinates: np.ndarr
         elif not _has_pardiso():
             name = "scipy"
         else:
-            name = "pardiso-pcg" if n_dofs > AUTO_REUSE_DOFS else "pardiso"
+            name = "pardiso-pcg" if n_dofs > AUTO_REUSE_DOFS and not contact else "pardiso"
     if name == "pardiso":
         if not _has_pardiso():
             raise ValueError("linear_solver 'pardiso' needs pypardiso, which is not installed")

@@ -390,7 +390,8 @@ def solve_system(system: MechanicalSystem, settings: SolverSettings = SolverSett
     if load.control == "force" and controlled is None:
         raise ValueError("force control needs the controlled force: controlled=(term, weights)")
     linear = make_linear_solver(settings.linear_solver, n_dofs=system.n_dofs, coordinates=system.coordinates,
-                                krylov_rtol=settings.krylov_rtol, symmetric=symmetric)
+                                krylov_rtol=settings.krylov_rtol, symmetric=symmetric,
+                                contact=any(hasattr(term, "signature") for term in system.terms))
     run = _Run(system, settings, load, linear, check_positive("end", end), controlled, measure, on_commit,
                progress)
     stepper = run.stepper
