@@ -103,3 +103,23 @@ def test_union_pattern_grows_to_the_union_of_its_entries():
     assert abs(matrix - expected).max() == 0.0
     keys = np.union1d(union._body_keys, rows.astype(np.int64) * n + cols)
     np.testing.assert_array_equal(union.keys, keys)
+
+
+def test_force_stepper_after_a_failed_force_increment_takes_smaller_load_factor_increments():
+    """After the force-controlled increment failed, a load-factor increment that passes the
+    target is cut back (not retried as it was), and the force-controlled increment comes
+    back once a state is committed."""
+    from shoefem.fe.solver import _Stepper
+
+    stepper = _Stepper(LoadSteps(control="force", force_n=10.0, approach_m=1e-3, steps=4), 1e-3)
+    stepper.committed(1e-4, 2.0, 3)
+    stepper.committed(2e-4, 8.0, 3)            # estimate: the target within one increment
+    assert stepper.forcing
+    step = stepper.step
+    assert stepper.cut_back(2e-4, 0.0)          # the force-controlled increment failed
+    assert not stepper.forcing and stepper.step == pytest.approx(0.5 * step)
+    assert stepper.passed(12.0)                 # the load-factor increment passed the target
+    assert not stepper.forcing                  # still blocked: no force increment from here
+    assert stepper.cut_back(2e-4, stepper.target(2e-4)) and stepper.step == pytest.approx(0.25 * step)
+    stepper.committed(2.1e-4, 9.0, 3)
+    assert stepper.forcing

@@ -234,8 +234,10 @@ class _Stepper:
         return self.overshoot
 
     def cut_back(self, lam: float, target: float) -> bool:
-        """Shrink the increment after a failure; False once it is below ``min_step``."""
-        if self.forcing:
+        """Shrink the increment after a failure (or, after a failed force-controlled
+        increment, a load-factor increment past the target); False once it is below
+        ``min_step``."""
+        if self.forcing or self.blocked:
             self.blocked, self.overshoot = True, False
             self.step *= self.load.cutback_factor
         else:
@@ -414,8 +416,12 @@ def solve_system(system: MechanicalSystem, settings: SolverSettings = SolverSett
                 stepper.step = end - run.lam
                 run.totals["discarded"] += iterations
                 continue
-            if not stepper.forcing and stepper.passed(run.force_at(u_new, lam_new)):
+            if not stepper.forcing and not stepper.capped and stepper.passed(run.force_at(u_new, lam_new)):
                 run.totals["discarded"] += iterations
+                if stepper.blocked and not stepper.cut_back(run.lam, lam_new):
+                    raise SolveError(f"load stepping stopped at load factor {run.lam:.6g} (last converged state): "
+                                     f"the force-controlled increment failed and load-factor increments down to "
+                                     f"min_step {load.min_step:g} pass the target force", run.result())
                 continue
             step = run.commit(u_new, lam_new, iterations, R_new)
             if stepper.finished(step.load_factor, step.force_n):
