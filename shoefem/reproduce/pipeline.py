@@ -264,9 +264,11 @@ def run_reproduction(out_dir: str | Path, *, quick: bool = False, cluster: Clust
                   if (out / "fe" / f"compare_{name}.png").is_file()]
     failed = fe.failed + rides.failed
     seconds = time.perf_counter() - clock
+    distinct = {outcome.key for outcome in rides.outcomes}     # the sweeps share their reference ride
+    computed = {outcome.key for outcome in rides.outcomes if not outcome.reused}
     intro = (f"shoefem reproduce{' --quick' if quick else ''}: {len(fe.outcomes)} FE cases "
-             f"({fe.computed} computed, {len(fe.failed)} failed) and {len(rides.outcomes)} rides "
-             f"({rides.computed} computed, {len(rides.failed)} failed) in {seconds:.0f} s. "
+             f"({fe.computed} computed, {len(fe.failed)} failed) and {len(distinct)} distinct rides "
+             f"({len(computed)} computed, {len({o.key for o in rides.failed})} failed) in {seconds:.0f} s. "
              "Verdicts are computed from this run's numbers by shoefem.reproduce.checks.")
     sections = [
         Section("FE studies of the lining (study §4)", [*fe_figures, _material_table(plan.axes["material"]),
