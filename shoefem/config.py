@@ -5,11 +5,19 @@ attribute (``[car]``, ``[lining]``, ...). Overrides are ``FIELD=VALUE`` or
 ``SECTION.FIELD=VALUE``; a bare field name must belong to exactly one of the
 classes a command takes. Values are converted to the field's declared type, and
 the dataclass's own ``__post_init__`` validates them.
+
+:func:`build_groups` layers, for each group a command takes: the group's defaults (the
+class's, or an instance the command starts from), the file's table, the command's
+dedicated flags, then ``--set``; :func:`format_toml` writes groups back as a file that
+:func:`build_groups` reads to the same values (``shoefem config --show COMMAND``).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import json
+import math
+import re
 import tomllib
 import typing
 from pathlib import Path
@@ -36,8 +44,12 @@ def load_toml(path: str | Path | None) -> dict[str, Any]:
         raise ConfigError(f"config file {str(path)!r} is not valid TOML: {error}") from None
 
 
-def _section(cls: type) -> str:
+def section_of(cls: type) -> str:
+    """The TOML table of a parameter class: its ``SECTION``."""
     return getattr(cls, "SECTION", cls.__name__.lower())
+
+
+_section = section_of
 
 
 def _convert(cls: type, name: str, text: Any) -> Any:
@@ -93,8 +105,11 @@ def parse_overrides(overrides: Iterable[str], classes: Sequence[type]) -> dict[t
 
 
 def build_params(cls: type[T], config: Mapping[str, Any] | None = None,
-                 overrides: Mapping[str, Any] | None = None) -> T:
+                 overrides: Mapping[str, Any] | None = None, *, defaults: T | None = None) -> T:
     """Build ``cls`` from its TOML table in ``config`` and then ``overrides``.
+
+    ``defaults``, an instance of ``cls``, replaces the class's own defaults for the fields
+    the table and the overrides leave out (e.g. a mesh preset, or a study's base load).
 
     Raises
     ------
@@ -111,10 +126,103 @@ def build_params(cls: type[T], config: Mapping[str, Any] | None = None,
         raise ConfigError(f"unknown parameter(s) {', '.join(unknown)} for [{_section(cls)}];"
                           f" known: {', '.join(sorted(names))}")
     values = {name: _convert(cls, name, value) for name, value in table.items()}
-    return cls(**values)
+    if defaults is None:
+        return cls(**values)
+    return dataclasses.replace(defaults, **values)
+
+
+def build_groups(groups: Sequence[Any], config: Mapping[str, Any] | None = None, overrides: Iterable[str] = (),
+                 flags: Mapping[str, Mapping[str, Any]] | None = None) -> list:
+    """The parameter groups of a command, in the order of ``groups``.
+
+    Parameters
+    ----------
+    groups : sequence of classes or instances
+        Each a parameter class (its defaults) or an instance of one (the command's own
+        starting values, e.g. ``MeshSettings.preset("coarse")``).
+    config : mapping
+        The TOML file, one table per group's ``SECTION``.
+    overrides : iterable of str
+        ``FIELD=VALUE`` or ``SECTION.FIELD=VALUE`` (``--set``); they win over the file.
+    flags : mapping
+        ``{SECTION: {FIELD: value}}`` of the dedicated flags a user gave (``--rail-shape``):
+        they win over the file, and ``--set`` of the same field wins over them.
+    """
+    classes = [item if isinstance(item, type) else type(item) for item in groups]
+    by_class = parse_overrides(overrides, classes)
+    built = []
+    for item, cls in zip(groups, classes):
+        table = {**(flags or {}).get(_section(cls), {}), **by_class[cls]}
+        built.append(build_params(cls, config, table, defaults=None if isinstance(item, type) else item))
+    return built
 
 
 def params_to_dict(params: Any) -> dict[str, Any]:
     """A dataclass as a TOML/JSON-friendly dict (tuples become lists)."""
     return {key: list(value) if isinstance(value, tuple) else value
             for key, value in dataclasses.asdict(params).items()}
+
+
+def field_comments(cls: type) -> dict[str, str]:
+    """The first sentence of each field's entry in the numpydoc ``Parameters`` section."""
+    doc = cls.__doc__ or ""
+    match = re.search(r"^\s*Parameters\n\s*-+\n(.*?)(?:\n\s*\n\s*[A-Z][^\n]*\n\s*-+\n|\Z)", doc, re.S | re.M)
+    if not match:
+        return {}
+    comments: dict[str, str] = {}
+    names: list[str] = []
+    lines = match.group(1).splitlines()
+    indent = min((len(line) - len(line.lstrip()) for line in lines if line.strip()), default=0)
+    for line in lines:
+        if not line.strip():
+            continue
+        if len(line) - len(line.lstrip()) == indent:
+            names = [name.strip() for name in line.split(":")[0].split(",")]
+            continue
+        # a shared entry ("c10_pa, c01_pa : float") is said once, above its first field
+        comments[names[0]] = (comments.get(names[0], "") + " " + line.strip()).strip()
+    return {name: _first_sentence(text) for name, text in comments.items()}
+
+
+def _first_sentence(text: str, limit: int = 100) -> str:
+    sentence = re.split(r"\.\s+(?=[A-Z`(])", text.strip() + " ", maxsplit=1)[0].strip().rstrip(".")
+    while len(sentence) > limit and re.search(r"[;,(] ?[^;,(]*$", sentence):
+        sentence = re.sub(r"\s*[;,(] ?[^;,(]*$", "", sentence)
+    return sentence[:limit]
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float) and not math.isfinite(value):
+        return "nan" if math.isnan(value) else ("inf" if value > 0 else "-inf")
+    if isinstance(value, (int, float)):
+        return repr(value)
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_toml_value(item) for item in value) + "]"
+    return json.dumps(str(value))
+
+
+def format_toml(groups: Sequence[Any], *, header: Sequence[str] = (), comments: bool = False) -> str:
+    """Parameter groups (dataclass instances) as TOML, one table each with every field.
+
+    The text reads back through :func:`load_toml` and :func:`build_groups` to the same
+    values. A field whose value is ``None`` (TOML has no null) is written commented out.
+    With ``comments``, each field is preceded by the first sentence of its docstring entry.
+    """
+    lines = [f"# {line}" if line else "#" for line in header]
+    if lines:
+        lines.append("")
+    for params in groups:
+        cls = type(params)
+        notes = field_comments(cls) if comments else {}
+        lines.append(f"[{_section(cls)}]" + (f"  # {cls.__name__}" if comments else ""))
+        init = {f.name for f in dataclasses.fields(cls) if f.init}
+        for key, value in params_to_dict(params).items():
+            if key not in init:
+                continue
+            if key in notes:
+                lines.append(f"# {notes[key]}")
+            lines.append(f"# {key} = (not set)" if value is None else f"{key} = {_toml_value(value)}")
+        lines.append("")
+    return "\n".join(lines)

@@ -16,21 +16,29 @@ from __future__ import annotations
 import argparse
 from typing import Sequence
 
-from shoefem.config import build_params, load_toml, parse_overrides
+from typing import Any, Mapping
+
+from shoefem.config import build_groups, load_toml
 
 
 def add_config_arguments(parser: argparse.ArgumentParser) -> None:
-    """``--config FILE.toml`` and repeatable ``--set FIELD=VALUE``."""
-    parser.add_argument("--config", metavar="FILE.toml", help="TOML file with one table per parameter group")
+    """``--config FILE.toml`` and repeatable ``--set FIELD=VALUE`` (``shoefem config --show``
+    prints the full file a command reads)."""
+    command = parser.prog.removeprefix("shoefem ")
+    parser.add_argument("--config", metavar="FILE.toml",
+                        help=f"TOML file with one table per parameter group (`shoefem config --show {command}` "
+                             "prints them all with their defaults)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="FIELD=VALUE",
-                        help="override one parameter (SI units); repeatable")
+                        help="override one parameter, FIELD or SECTION.FIELD (SI units); wins over --config "
+                             "and the dedicated flags; repeatable")
 
 
-def params_from_args(args: argparse.Namespace, classes: Sequence[type]) -> list:
-    """Instances of ``classes`` from ``--config`` and ``--set``, in the given order."""
-    config = load_toml(args.config)
-    overrides = parse_overrides(args.overrides, classes)
-    return [build_params(cls, config, overrides[cls]) for cls in classes]
+def params_from_args(args: argparse.Namespace, groups: Sequence[Any],
+                     flags: Mapping[str, Mapping[str, Any]] | None = None) -> list:
+    """The parameter ``groups`` (classes, or instances to start from) built from the
+    command's defaults, its dedicated ``flags`` (``{SECTION: {FIELD: value}}``, only those
+    given), ``--config`` and ``--set``, in the given order (:func:`shoefem.config.build_groups`)."""
+    return build_groups(groups, load_toml(args.config), args.overrides, flags)
 
 
 OVERWRITE_HELP = "replace an existing --out (whole, once the new results are complete)"

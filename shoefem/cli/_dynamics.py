@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import sys
 
 from shoefem.dynamics.car import CarParams
@@ -14,10 +13,9 @@ from shoefem.curve.lining_curve import DEFAULT_PRELOAD_N, RollerPair
 from shoefem.dynamics.ride_run import RideSettings
 
 
-def add_dynamics_arguments(parser: argparse.ArgumentParser, *, control: bool = False) -> None:
-    """The shared flags; with ``control``, the ``[control]`` table and ``--set`` of its fields too."""
+def add_dynamics_arguments(parser: argparse.ArgumentParser) -> None:
+    """The shared flags."""
     add_config_arguments(parser)
-    parser.set_defaults(_with_control=control)
     parser.add_argument("--excitation", choices=KINDS, help="rail excitation kind (default: profile)")
     parser.add_argument("--profile", metavar="FILE.csv", help="measured rail profile (height_m,left_m,right_m)")
     parser.add_argument("--lining-table", metavar="FILE.csv",
@@ -38,24 +36,31 @@ def add_dynamics_arguments(parser: argparse.ArgumentParser, *, control: bool = F
     add_output_arguments(parser)
 
 
-def dynamics_from_args(args):
-    """(car, excitation, settings, lining or None) from the config, --set and flags.
+def dynamics_groups(*, control: bool = False) -> list:
+    """The parameter groups of ``ride`` and ``ride-study`` (and ``[control]`` with ``control``)."""
+    return [CarParams, ExcitationParams, RideSettings, *([ControlParams] if control else [])]
 
-    Commands that took ``control=True`` get a fifth item, the :class:`ControlParams`.
-    """
-    check_new_output(args.out, args.overwrite)
-    classes = [CarParams, ExcitationParams, RideSettings]
-    if getattr(args, "_with_control", False):
-        classes.append(ControlParams)
-    car, excitation, settings, *control = params_from_args(args, classes)
-    flags = {"kind": args.excitation, "seed": args.seed, "profile_file": args.profile}
+
+def _flag_values(args) -> dict[str, dict]:
+    """The dedicated flags given, by section (``--set`` of the same field wins)."""
+    excitation = {"kind": args.excitation, "seed": args.seed, "profile_file": args.profile}
     if args.profile and not args.excitation:
-        flags["kind"] = "file"
+        excitation["kind"] = "file"
     elif args.profile and args.excitation != "file":
         raise ValueError(f"--profile is a measured rail (kind 'file'), not used by --excitation {args.excitation}")
-    excitation = dataclasses.replace(excitation, **{k: v for k, v in flags.items() if v is not None})
-    runs = {"speed_m_s": args.speed_m_s, "duration_s": args.duration_s, "time_step_s": args.time_step_s}
-    settings = dataclasses.replace(settings, **{k: v for k, v in runs.items() if v is not None})
+    ride = {"speed_m_s": args.speed_m_s, "duration_s": args.duration_s, "time_step_s": args.time_step_s}
+    control = {"controller": getattr(args, "control", None)}       # `ride --control` only
+    return {section: {k: v for k, v in table.items() if v is not None}
+            for section, table in (("excitation", excitation), ("ride", ride), ("control", control))}
+
+
+def dynamics_from_args(args, groups: list):
+    """(car, excitation, settings, lining or None) from the config, --set and flags, for
+    the ``groups`` of :func:`dynamics_groups`; with ``[control]``, a fifth item, the
+    :class:`ControlParams`.
+    """
+    check_new_output(args.out, args.overwrite)
+    car, excitation, settings, *control = params_from_args(args, groups, _flag_values(args))
     lining = None
     if args.lining_table:
         from shoefem.study.lookup import load_lookup

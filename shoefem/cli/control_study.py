@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from shoefem.cli._dynamics import add_dynamics_arguments, dynamics_from_args, progress_bar
+from shoefem.cli._dynamics import add_dynamics_arguments, dynamics_from_args, dynamics_groups, progress_bar
 from shoefem.dynamics.control_study import DEFAULT_GAINS, GAIN_UNITS
 
 NAME = "control-study"
@@ -18,16 +18,21 @@ def _values(text: str) -> list[float]:
 
 
 def add_arguments(parser) -> None:
-    add_dynamics_arguments(parser, control=True)
+    add_dynamics_arguments(parser)
     for name, values in DEFAULT_GAINS.items():
         parser.add_argument(f"--{name}-gains", default=",".join(f"{v:g}" for v in values),
                             help=f"{name} gains, {GAIN_UNITS[name]}, comma-separated ('' for none)")
 
 
+def parameter_groups() -> list:
+    """The parameter groups of this command at their defaults (``shoefem config --show control-study``)."""
+    return dynamics_groups(control=True)
+
+
 def run(args) -> int:
     from shoefem.dynamics.control_study import export_control_study, run_control_study
 
-    car, excitation, settings, lining, control = dynamics_from_args(args)
+    car, excitation, settings, lining, control = dynamics_from_args(args, parameter_groups())
     gains = {name: _values(getattr(args, f"{name}_gains")) for name in DEFAULT_GAINS}
     gains = {name: values for name, values in gains.items() if values}
     bar, update = progress_bar(sum(map(len, gains.values())) + 1, "ride")

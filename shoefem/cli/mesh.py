@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from shoefem.cli._common import add_config_arguments, add_output_arguments, check_new_output
+from shoefem.cli._common import add_config_arguments, add_output_arguments, check_new_output, params_from_args
 
 NAME = "mesh"
 HELP = "build the all-hexahedral lining and rail meshes (gmsh) and report their quality"
@@ -27,20 +27,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_output_arguments(parser)
 
 
-def _params(args: argparse.Namespace):
-    from shoefem.config import build_params, load_toml, params_to_dict, parse_overrides
+def parameter_groups(resolution: str = "coarse") -> list:
+    """The parameter groups of this command at their defaults (``shoefem config --show mesh``);
+    ``[mesh]`` starts from the preset ``resolution``."""
     from shoefem.fe.geometry import LiningParams, MeshSettings, RailParams
 
-    config = load_toml(args.config)
-    overrides = parse_overrides(args.overrides, [LiningParams, RailParams, MeshSettings])
-    lining = build_params(LiningParams, config, overrides[LiningParams])
-    rail_overrides = dict(overrides[RailParams])
-    if args.rail_shape:
-        rail_overrides.setdefault("shape", args.rail_shape)
-    rail = build_params(RailParams, config, rail_overrides)
-    preset = params_to_dict(MeshSettings.preset(args.resolution))
-    layered = {MeshSettings.SECTION: {**preset, **config.get(MeshSettings.SECTION, {})}}
-    settings = build_params(MeshSettings, layered, overrides[MeshSettings])
+    return [LiningParams, RailParams, MeshSettings.preset(resolution)]
+
+
+def _params(args: argparse.Namespace):
+    flags = {"rail": {"shape": args.rail_shape}} if args.rail_shape else None
+    lining, rail, settings = params_from_args(args, parameter_groups(args.resolution), flags)
     return lining, rail, settings
 
 

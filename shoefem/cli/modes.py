@@ -18,8 +18,13 @@ def add_arguments(parser) -> None:
     parser.add_argument("--json", action="store_true", help='print {"natural_frequencies_hz": [...]}')
 
 
+def parameter_groups() -> list:
+    """The parameter groups of this command at their defaults (``shoefem config --show modes``)."""
+    return [CarParams]
+
+
 def run(args) -> int:
-    (car,) = params_from_args(args, [CarParams])
+    (car,) = params_from_args(args, parameter_groups())
     modes = compute_modes(car)
     frequencies = [float(f) for f in modes.frequencies_hz]
     if args.json:

@@ -20,18 +20,21 @@ def add_arguments(parser) -> None:
     parser.add_argument("--serial", action="store_true", help="FE curves one by one in this process, not on Dask")
 
 
-def run(args) -> int:
-    import dataclasses
-
+def parameter_groups() -> list:
+    """The parameter groups of this command at their defaults (``shoefem config --show optimize``)."""
     from shoefem.dynamics.car import CarParams
     from shoefem.dynamics.excitation import ExcitationParams
-    from shoefem.study.optimize import DesignParams, OptimizeParams, OptimizeSettings, build_problem, solve_optimum
+    from shoefem.study.optimize import DesignParams, OptimizeParams, OptimizeSettings
+
+    return [OptimizeParams, OptimizeSettings, DesignParams, CarParams, ExcitationParams]
+
+
+def run(args) -> int:
+    from shoefem.study.optimize import build_problem, solve_optimum
     from shoefem.study.optimize_output import export_optimum
 
-    params, settings, design, car, excitation = params_from_args(
-        args, [OptimizeParams, OptimizeSettings, DesignParams, CarParams, ExcitationParams])
-    if args.serial:
-        settings = dataclasses.replace(settings, executor="serial")
+    flags = {"optimize_settings": {"executor": "serial"}} if args.serial else None
+    params, settings, design, car, excitation = params_from_args(args, parameter_groups(), flags)
     out = Path(args.out)
     problem = build_problem(params, settings, reference=design, car=car, excitation=excitation,
                             store=args.store or out / "store")

@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-import dataclasses
 import sys
 
-from shoefem.cli._dynamics import add_dynamics_arguments, dynamics_from_args, progress_bar
+from shoefem.cli._dynamics import add_dynamics_arguments, dynamics_from_args, dynamics_groups, progress_bar
 from shoefem.dynamics.control import CONTROLLERS
 
 NAME = "ride"
@@ -13,19 +12,22 @@ HELP = "simulate the car's transverse vibration over the rails; write response.c
 
 
 def add_arguments(parser) -> None:
-    add_dynamics_arguments(parser, control=True)
+    add_dynamics_arguments(parser)
     parser.add_argument("--control", choices=CONTROLLERS[1:],
                         help="active roller guides (docs/control.md); gains, force limit and lag from the "
                              "[control] table or --set (default: passive)")
+
+
+def parameter_groups() -> list:
+    """The parameter groups of this command at their defaults (``shoefem config --show ride``)."""
+    return dynamics_groups(control=True)
 
 
 def run(args) -> int:
     from shoefem.atomic import write_directory_atomically
     from shoefem.dynamics.ride_run import export_ride, run_ride
 
-    car, excitation, settings, lining, control = dynamics_from_args(args)
-    if args.control:
-        control = dataclasses.replace(control, controller=args.control)
+    car, excitation, settings, lining, control = dynamics_from_args(args, parameter_groups())
     newton = lining is not None or (control.active and control.saturates)
     bar, update = progress_bar(settings.times_s.size, "step") if newton else (None, None)
     try:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from shoefem.cli._dynamics import add_dynamics_arguments, check_grid, dynamics_from_args, progress_bar
+from shoefem.cli._dynamics import add_dynamics_arguments, check_grid, dynamics_from_args, dynamics_groups, progress_bar
 from shoefem.dynamics.ride_study import DEFAULT_DAMPING_N_S_PER_M, DEFAULT_STIFFNESS_N_PER_M
 
 NAME = "ride-study"
@@ -24,11 +24,16 @@ def add_arguments(parser) -> None:
                         help="c_g values, N s/m, comma-separated ('' for none)")
 
 
+def parameter_groups() -> list:
+    """The parameter groups of this command at their defaults (``shoefem config --show ride-study``)."""
+    return dynamics_groups()
+
+
 def run(args) -> int:
     from shoefem.atomic import write_directory_atomically
     from shoefem.dynamics.ride_study import build_study_cases, export_ride_study, metric_table, run_ride_study
 
-    car, excitation, settings, lining = dynamics_from_args(args)
+    car, excitation, settings, lining = dynamics_from_args(args, parameter_groups())
     stiffness, damping = _values(args.stiffness_n_per_m), _values(args.damping_n_s_per_m)
     check_grid(args, [swept for _, _, swept in build_study_cases(car, stiffness, damping)], excitation, settings,
                lining)

@@ -10,13 +10,12 @@ full; ``shoefem solve --config DIR/case.toml --out OTHER`` repeats the run.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import ClassVar
 
-from shoefem.cli._common import add_config_arguments, add_output_arguments, check_new_output
+from shoefem.cli._common import add_config_arguments, add_output_arguments, check_new_output, params_from_args
 
 NAME = "solve"
 HELP = "push the rail into the lining in load steps: force-deformation curve, stiffness, fields"
@@ -75,15 +74,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_output_arguments(parser)
 
 
-def _classes():
+def parameter_groups(resolution: str = "coarse") -> list:
+    """The parameter groups of this command at their defaults (``shoefem config --show solve``);
+    ``[mesh]`` starts from the preset ``resolution``."""
     from shoefem.fe.contact import ContactParams
     from shoefem.fe.geometry import LiningParams, MeshSettings, RailParams
     from shoefem.fe.material_library import MaterialParams
     from shoefem.fe.roller import LoadSteps
     from shoefem.fe.solver import SolverSettings
 
-    return [LiningParams, RailParams, MeshSettings, ContactParams, LoadSteps, SolverSettings, CaseOptions,
-            MaterialParams]
+    return [LiningParams, RailParams, MeshSettings.preset(resolution), ContactParams, LoadSteps, SolverSettings,
+            CaseOptions, MaterialParams]
 
 
 def lining_material(params):
@@ -107,42 +108,19 @@ def _flag_overrides(args) -> dict[str, dict]:
 
 
 def _params(args) -> dict[str, object]:
-    from shoefem.config import build_params, load_toml, params_to_dict, parse_overrides
-    from shoefem.fe.geometry import MeshSettings
+    """The parameter groups by section, from the defaults, --config, the flags and --set."""
+    from shoefem.config import section_of
 
-    classes = _classes()
-    config = load_toml(args.config)
-    overrides = parse_overrides(args.overrides, classes)
-    preset = params_to_dict(MeshSettings.preset(args.resolution))
-    config = {**config, MeshSettings.SECTION: {**preset, **config.get(MeshSettings.SECTION, {})}}
-    flags = _flag_overrides(args)
-    out = {}
-    for cls in classes:
-        section = getattr(cls, "SECTION", cls.__name__.lower())  # as shoefem.config does
-        out[section] = build_params(cls, config, {**flags.get(section, {}), **overrides[cls]})
-    return out
-
-
-def _toml_value(value) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, (int, float)):
-        return repr(value)
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_toml_value(item) for item in value) + "]"
-    return json.dumps(str(value))
+    groups = params_from_args(args, parameter_groups(args.resolution), _flag_overrides(args))
+    return {section_of(type(params)): params for params in groups}
 
 
 def format_case_toml(params: dict[str, object]) -> str:
-    """Every parameter group as a TOML table (loadable by ``--config``)."""
-    from shoefem.config import params_to_dict
+    """Every parameter group as a TOML table (loadable by ``--config``); no comments, so that
+    the lookup key (the SHA-256 of this text) depends on the values only."""
+    from shoefem.config import format_toml
 
-    lines = ["# shoefem solve: the full parameters of this case (SI units)", ""]
-    for section, value in params.items():
-        lines.append(f"[{section}]")
-        lines += [f"{key} = {_toml_value(item)}" for key, item in params_to_dict(value).items()]
-        lines.append("")
-    return "\n".join(lines)
+    return format_toml(list(params.values()), header=["shoefem solve: the full parameters of this case (SI units)"])
 
 
 def _solve(params):

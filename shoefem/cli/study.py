@@ -54,12 +54,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_output_arguments(parser, resume=True)
 
 
-def run(args: argparse.Namespace) -> int:
-    from shoefem.config import build_params, load_toml, parse_overrides
-    from shoefem.fe.contact import ContactParams
-    from shoefem.fe.geometry import LiningParams, RailParams
+def parameter_groups() -> list:
+    """The base case's parameter groups at their defaults (``shoefem config --show study``):
+    those of :class:`shoefem.study.cases.FECase` and ``[material]``."""
     from shoefem.fe.material_library import MaterialParams
-    from shoefem.fe.roller import LoadSteps
+    from shoefem.study.cases import FECase
+
+    base = FECase()
+    return [base.lining, base.rail, base.contact, base.load, base.settings, MaterialParams]
+
+
+def run(args: argparse.Namespace) -> int:
+    from shoefem.config import build_groups, load_toml
     from shoefem.study.runner import run_study
     from shoefem.study.cases import FECase, build_fe_study, read_study_table, run_fe_case
     from shoefem.study.output import write_study
@@ -69,20 +75,13 @@ def run(args: argparse.Namespace) -> int:
     study_file = load_toml(args.study)
     axes, fields, sweeps = read_study_table(study_file)
     merged = {**{k: v for k, v in study_file.items() if k != "study"}, **config}
-    classes = [LiningParams, RailParams, ContactParams, LoadSteps]
-    overrides = parse_overrides(args.overrides, [*classes, MaterialParams])
-    base = FECase()
-    params = {cls: build_params(cls, merged, overrides[cls]) if (cls.SECTION in merged or overrides[cls])
-              else None for cls in classes}
-    names = {LiningParams: "lining", RailParams: "rail", ContactParams: "contact", LoadSteps: "load"}
-    base = dataclasses.replace(base, **{names[c]: p for c, p in params.items() if p is not None}, **fields)
-    material = build_params(MaterialParams, merged, overrides[MaterialParams])
+    flags = {"load": {"steps": args.steps}} if args.steps else None
+    lining, rail, contact, load, settings, material = build_groups(parameter_groups(), merged, args.overrides, flags)
+    base = FECase(lining=lining, rail=rail, contact=contact, load=load, settings=settings, **fields)
     if material.given:                          # [material] table or --set c10_pa=...: the base rubber
         base = dataclasses.replace(base, material=material.build())
     if args.rigid_rail:
         base = dataclasses.replace(base, rigid_rail=True)
-    if args.steps:
-        base = dataclasses.replace(base, load=dataclasses.replace(base.load, steps=args.steps))
     flags = {"material": args.material, "thickness_m": args.thickness_m, "friction": args.friction,
              "rail_shape": args.rail_shape, "force_n": args.force_n, "mesh": args.mesh}
     axes.update({name: values for name, values in flags.items() if values})

@@ -35,11 +35,18 @@ def _row(result) -> dict:
             "failed_checks": failed}
 
 
+def parameter_groups() -> list:
+    """The parameter groups of this command at their defaults (``shoefem config --show theory``)."""
+    from shoefem.fe.theory import ContactTheoryParams
+
+    return [ContactTheoryParams]
+
+
 def run(args: argparse.Namespace) -> int:
     from shoefem.atomic import write_text_atomically
-    from shoefem.fe.theory import MODELS, ContactTheoryParams, compute_contact_theory
+    from shoefem.fe.theory import MODELS, compute_contact_theory
 
-    (params,) = params_from_args(args, [ContactTheoryParams])
+    (params,) = params_from_args(args, parameter_groups())
     results = [compute_contact_theory(params, model) for model in MODELS]
     rows = [_row(result) for result in results]
     table = io.StringIO()

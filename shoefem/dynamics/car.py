@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import ClassVar, NamedTuple
 
 import numpy as np
 import scipy.linalg
@@ -41,7 +41,7 @@ class CarParams:
     Heights in m are measured from the frame's centre of mass, upward.
     """
 
-    SECTION = "car"
+    SECTION: ClassVar[str] = "car"
 
     car_mass_kg: float = 1800.0
     car_inertia_kg_m2: float = 1500.0

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import NamedTuple
+from typing import ClassVar, NamedTuple
 
 import numpy as np
 import scipy.linalg
@@ -74,7 +74,7 @@ class ControlParams:
         Spectral density of each accelerometer's noise, (m/s^2)^2 s.
     """
 
-    SECTION = "control"
+    SECTION: ClassVar[str] = "control"
 
     controller: str = "none"
     actuator_force_limit_n: float = math.inf

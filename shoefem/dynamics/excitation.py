@@ -28,7 +28,7 @@ from __future__ import annotations
 import csv
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, NamedTuple
+from typing import Callable, ClassVar, NamedTuple
 
 import numpy as np
 import scipy.interpolate
@@ -44,7 +44,7 @@ SIDES = ("both", "left", "right")
 class ExcitationParams:
     """What the rails look like to the shoes (all lengths in m)."""
 
-    SECTION = "excitation"
+    SECTION: ClassVar[str] = "excitation"
 
     kind: str = "profile"
     seed: int = 0

@@ -39,7 +39,7 @@ from __future__ import annotations
 import contextlib
 from dataclasses import dataclass
 from operator import mul
-from typing import Callable, NamedTuple
+from typing import Callable, ClassVar, NamedTuple
 
 import numpy as np
 import scipy.linalg
@@ -75,6 +75,8 @@ class NewmarkSettings:
         Iterations with the Jacobian's diagonal tried first in each step (0: full
         Jacobian from the start).
     """
+
+    SECTION: ClassVar[str] = "newmark"
 
     gamma: float = 0.5
     beta: float = 0.25

@@ -11,7 +11,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Callable
+from typing import Callable, ClassVar
 
 import numpy as np
 
@@ -29,7 +29,7 @@ from shoefem.validation import check_min_int, check_positive
 class RideSettings:
     """Run controls of one ride: speed (m/s), duration (s), time step (s), Newmark."""
 
-    SECTION = "ride"
+    SECTION: ClassVar[str] = "ride"
 
     speed_m_s: float = 6.0
     duration_s: float = 10.0

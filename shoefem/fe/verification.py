@@ -10,6 +10,7 @@ reference in ``reference/block_default.json``.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from typing import ClassVar
 
 import numpy as np
 
@@ -37,7 +38,10 @@ class BlockParams:
     compression_m : float
         Final downward displacement D of the top face, m.
     formulation : {"mixed", "full"}
+        Hex1 formulation of the block.
     """
+
+    SECTION: ClassVar[str] = "block"
 
     size_m: tuple[float, float, float] = (0.020, 0.020, 0.010)
     divisions: tuple[int, int, int] = (16, 16, 8)

@@ -36,7 +36,7 @@ import sys
 import time
 import traceback as traceback_module
 from dataclasses import dataclass, field
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Callable, ClassVar, Mapping, Sequence
 
 import numpy as np
 
@@ -82,6 +82,8 @@ class ClusterSettings:
     host : str
         Interface of the local cluster (loopback by default).
     """
+
+    SECTION: ClassVar[str] = "cluster"
 
     executor: str = "dask"
     workers: int = 0

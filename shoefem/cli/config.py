@@ -1,0 +1,58 @@
+"""``shoefem config --show COMMAND``: the full TOML a command reads, ready to edit.
+
+Each command that takes parameters names its groups in ``parameter_groups()`` (the
+classes, or the instances it starts from, e.g. a mesh preset); this command builds them
+exactly as the command does, from the defaults, ``--config`` and ``--set``, and prints
+every table and field. Feeding the output back (``COMMAND --config FILE``) gives the
+same parameters.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+
+from shoefem.cli._common import add_config_arguments
+
+NAME = "config"
+HELP = ("print the full TOML config a command reads: every table and field with its default, or with "
+        "--config and --set applied")
+
+#: the subcommands with a ``parameter_groups()`` (tests/test_config_show.py checks the list)
+COMMANDS = ("control-study", "mesh", "modes", "optimize", "ride", "ride-study", "solve", "study", "theory")
+
+_NOTES = {
+    "mesh": "[mesh] starts from the coarse preset here; --resolution picks another one",
+    "solve": "[mesh] starts from the coarse preset here; --resolution picks another one",
+    "study": "the base case; the axes come from --study FILE ([study]) and the axis flags",
+}
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--show", required=True, choices=COMMANDS, metavar="COMMAND",
+                        help=f"the command whose configuration to print: {', '.join(COMMANDS)}")
+    add_config_arguments(parser)
+
+
+def groups_of(command: str) -> list:
+    """The parameter groups of ``command`` at its defaults (classes or instances)."""
+    if command not in COMMANDS:
+        raise ValueError(f"command must be one of {', '.join(COMMANDS)}, got {command!r}")
+    return importlib.import_module(f"shoefem.cli.{command.replace('-', '_')}").parameter_groups()
+
+
+def format_effective_config(command: str, config_file: str | None = None, overrides=()) -> str:
+    """The TOML ``shoefem COMMAND --config config_file --set ...`` reads, every field in full."""
+    from shoefem.config import build_groups, format_toml, load_toml
+
+    groups = build_groups(groups_of(command), load_toml(config_file), overrides)
+    sources = ", ".join(["defaults", *([config_file] if config_file else []), *(f"--set {o}" for o in overrides)])
+    header = [f"shoefem {command}: its full configuration (SI units), from {sources}",
+              f"use: shoefem {command} --config FILE.toml ...; its dedicated flags win over FILE, --set over both",
+              *([_NOTES[command]] if command in _NOTES else [])]
+    return format_toml(groups, header=header, comments=True)
+
+
+def run(args: argparse.Namespace) -> int:
+    print(format_effective_config(args.show, args.config, args.overrides), end="")
+    return 0
