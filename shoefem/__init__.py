@@ -5,6 +5,21 @@ a lining design into a force-deflection curve (``shoefem.curve``); the dynamics 
 (``shoefem.dynamics``: car, newmark, excitation, ride) turns a curve into the car's
 transverse vibration and ride quality. ``shoefem.study`` and ``shoefem.reproduce`` run
 both; docs/index.md, "Package layout", says what each folder may import.
+
+The names in ``__all__`` are the public API. They are imported on first use (a module
+``__getattr__``), so ``import shoefem`` loads no NumPy, SciPy or gmsh and
+``shoefem --help`` stays fast.
+
+Examples
+--------
+A one-second ride of the reference car on a nonlinear roller-pair lining:
+
+>>> import shoefem
+>>> curve = shoefem.LiningCurve(deflection_m=[0.0, 2e-4, 4e-4, 8e-4], force_n=[0.0, 20.0, 60.0, 160.0])
+>>> pair = shoefem.RollerPair(curve=curve, preload_n=50.0)
+>>> ride = shoefem.run_ride(shoefem.CarParams(), settings=shoefem.RideSettings(duration_s=1.0), lining=pair)
+>>> ride.t_s.size, bool(ride.metrics.a95_m_s2 > 0.0)
+(1001, True)
 """
 
 __version__ = "0.1.0"
@@ -16,3 +31,60 @@ import os as _os
 # the same bits for the same thread count (docs/cli.md, "Determinism"). It must be set
 # before MKL loads; a value the user set wins.
 _os.environ.setdefault("MKL_CBWR", "AUTO,STRICT")
+
+#: public name -> the module that defines it (imported on first use)
+_API = {
+    # FE half: a lining design in, its force-deflection curve out
+    "run_roller": "shoefem.fe.roller",
+    "RollerResult": "shoefem.fe.roller",
+    "LiningParams": "shoefem.fe.geometry",
+    "RailParams": "shoefem.fe.geometry",
+    "MeshSettings": "shoefem.fe.mesh_density",
+    "MaterialParams": "shoefem.fe.material_library",
+    "get_material": "shoefem.fe.material_library",
+    "ContactParams": "shoefem.fe.contact",
+    "LoadSteps": "shoefem.fe.solver",
+    "SolverSettings": "shoefem.fe.newton",
+    # the curve both halves know, and the lookup table of a study
+    "LiningCurve": "shoefem.curve.lining_curve",
+    "RollerPair": "shoefem.curve.lining_curve",
+    "load_lining_curve": "shoefem.curve.lining_curve",
+    "load_lookup": "shoefem.study.lookup",
+    # dynamics half: the car and its ride
+    "CarParams": "shoefem.dynamics.car",
+    "build_car_matrices": "shoefem.dynamics.car",
+    "compute_modes": "shoefem.dynamics.car",
+    "ExcitationParams": "shoefem.dynamics.excitation",
+    "ControlParams": "shoefem.dynamics.control",
+    "RideSettings": "shoefem.dynamics.ride_run",
+    "run_ride": "shoefem.dynamics.ride_run",
+    # studies, the optimiser, the reproduction
+    "FECase": "shoefem.study.cases",
+    "RideCase": "shoefem.study.cases",
+    "run_fe_case": "shoefem.study.cases",
+    "run_ride_case": "shoefem.study.cases",
+    "ClusterSettings": "shoefem.study.runner",
+    "run_study": "shoefem.study.runner",
+    "OptimizeParams": "shoefem.study.optimize",
+    "OptimizeSettings": "shoefem.study.optimize",
+    "DesignParams": "shoefem.study.optimize",
+    "run_optimize": "shoefem.study.optimize",
+    "run_reproduction": "shoefem.reproduce.pipeline",
+}
+
+__all__ = ["__version__", *_API]
+
+
+def __getattr__(name: str):
+    module = _API.get(name)
+    if module is None:
+        raise AttributeError(f"module 'shoefem' has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value         # later look-ups skip __getattr__
+    return value
+
+
+def __dir__():
+    return sorted({*globals(), *_API})

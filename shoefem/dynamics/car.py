@@ -136,6 +136,14 @@ def build_car_matrices(params: CarParams, *, linear_lining: bool = True,
         roller pair, whose force the integrator adds itself.
     lining_damping
         Include the lining damping c_l (N s/m) in C and Bc.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from shoefem import CarParams, build_car_matrices
+    >>> car = build_car_matrices(CarParams())
+    >>> car.M.shape, car.Bk.shape, bool(np.allclose(car.K, car.K.T))    # 8 DOFs, 4 rail inputs
+    ((8, 8), (8, 4), True)
     """
     M = np.diag([params.car_mass_kg, params.car_inertia_kg_m2, params.frame_mass_kg,
                  params.frame_inertia_kg_m2] + [params.shoe_mass_kg] * 4)
@@ -162,7 +170,15 @@ class Modes(NamedTuple):
 
 
 def compute_modes(params: CarParams) -> Modes:
-    """Natural frequencies and mode shapes from the eigenproblem K phi = w^2 M phi."""
+    """Natural frequencies and mode shapes from the eigenproblem K phi = w^2 M phi.
+
+    Examples
+    --------
+    >>> from shoefem import CarParams, compute_modes
+    >>> modes = compute_modes(CarParams(shoe_spring_stiffness_n_per_m=6.0e4))
+    >>> [round(float(f), 1) for f in modes.frequencies_hz]     # Hz
+    [1.1, 1.9, 4.6, 9.7, 22.5, 22.5, 22.6, 22.6]
+    """
     mats = build_car_matrices(params)
     omega2, shapes = scipy.linalg.eigh(mats.K, mats.M)
     return Modes(np.sqrt(np.clip(omega2, 0.0, None)) / (2.0 * np.pi), shapes)

@@ -152,6 +152,19 @@ def run_ride(car: CarParams = CarParams(), excitation: ExcitationParams = Excita
         ``none``: the passive car.
     progress
         Called with the number of steps done (nonlinear runs).
+
+    Examples
+    --------
+    One second of the reference car on its rails, with the linear lining and then with a
+    preloaded roller pair on a force-deflection curve (m, N):
+
+    >>> from shoefem import CarParams, LiningCurve, RideSettings, RollerPair, run_ride
+    >>> settings = RideSettings(duration_s=1.0)
+    >>> linear = run_ride(CarParams(), settings=settings)
+    >>> curve = LiningCurve(deflection_m=[0.0, 2e-4, 4e-4, 8e-4], force_n=[0.0, 20.0, 60.0, 160.0])
+    >>> ride = run_ride(CarParams(), settings=settings, lining=RollerPair(curve=curve, preload_n=50.0))
+    >>> ride.a_floor_m_s2.shape, f"{ride.metrics.a95_m_s2:.2g} m/s^2", f"{linear.metrics.a95_m_s2:.2g} m/s^2"
+    ((1001,), '0.012 m/s^2', '0.0081 m/s^2')
     """
     t = settings.times_s
     if rail is None:

@@ -186,7 +186,19 @@ def run_roller(*, lining: LiningParams = LiningParams(), rail: RailParams = Rail
                progress: bool | None = None) -> RollerResult:
     """Mesh the lining (and the steel rail unless ``rigid_rail``), build the model and
     push the rail in; ``material`` defaults to the reference lining's ``study-rubber``
-    (C10 = 0.5 MPa, D1 = 0.001 1/MPa, docs/materials.md)."""
+    (C10 = 0.5 MPa, D1 = 0.001 1/MPa, docs/materials.md).
+
+    Examples
+    --------
+    A 24-degree sector of the reference lining on the coarse mesh, pushed by a rigid flat
+    rail to 50 N in two nominal steps (a few seconds):
+
+    >>> from shoefem import LiningParams, LoadSteps, run_roller
+    >>> result = run_roller(lining=LiningParams(sector_deg=24.0), rigid_rail=True, progress=False,
+    ...                     load=LoadSteps(control="force", force_n=50.0, approach_m=2e-3, steps=2))
+    >>> round(float(result.force_n[-1]), 6), f"{result.secant_stiffness_n_per_m / 1e3:.2g} kN/m"
+    (50.0, '1.3e+02 kN/m')
+    """
     material = get_material("study-rubber") if material is None else material
     lining_mesh = build_lining_mesh(lining, mesh)
     rail_mesh = None if rigid_rail else build_rail_mesh(rail, lining, mesh)

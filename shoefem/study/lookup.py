@@ -112,9 +112,20 @@ def read_lookup_json(path: str | Path) -> list[LookupEntry]:
 
 
 def load_lookup(path: str | Path, *, case: str | None = None) -> LiningCurve:
-    """The lining curve of case ``case`` (required when the table has several) from a
+    r"""The lining curve of case ``case`` (required when the table has several) from a
     lookup CSV or JSON, a plain ``deflection_m,force_n`` CSV (``curve.csv`` of a solve),
-    or the output folder of ``shoefem study`` or ``shoefem solve`` itself."""
+    or the output folder of ``shoefem study`` or ``shoefem solve`` itself.
+
+    Examples
+    --------
+    >>> import pathlib, tempfile
+    >>> from shoefem import load_lookup
+    >>> path = pathlib.Path(tempfile.mkdtemp()) / "curve.csv"
+    >>> _ = path.write_text("deflection_m,force_n\n0,0\n0.0002,20\n0.0004,60\n0.0008,160\n")
+    >>> curve = load_lookup(path)
+    >>> curve.max_deflection_m, f"{curve.preload_deflection_m(50.0) * 1e3:.3g} mm"
+    (0.0008, '0.355 mm')
+    """
     path = Path(path)
     if path.is_dir():
         if (path / "study.json").is_file():

@@ -403,16 +403,30 @@ def verify_design(problem: Problem, design: DesignParams, *, lining: LiningParam
     return evaluate_curve(problem, design, curve)
 
 
-def optimize(params: OptimizeParams = OptimizeParams(), settings: OptimizeSettings = OptimizeSettings(), *,
-             store, reference: DesignParams = DesignParams(), car: CarParams = CarParams(),
-             excitation: ExcitationParams = ExcitationParams(), mesh: MeshSettings | None = None,
-             lining: LiningParams = LiningParams(), rail: RailParams = RailParams()) -> OptimizeResult:
-    """Build the problem (FE curves from ``store`` or computed) and optimise; see the module docstring."""
+def run_optimize(params: OptimizeParams = OptimizeParams(), settings: OptimizeSettings = OptimizeSettings(), *,
+                 store, reference: DesignParams = DesignParams(), car: CarParams = CarParams(),
+                 excitation: ExcitationParams = ExcitationParams(), mesh: MeshSettings | None = None,
+                 lining: LiningParams = LiningParams(), rail: RailParams = RailParams()) -> OptimizeResult:
+    """Build the problem (FE curves from ``store`` or computed) and optimise; see the module docstring.
+
+    Examples
+    --------
+    One sampled thickness, a small population (about a minute on two cores, so skipped
+    as a doctest; ``shoefem optimize`` in README.md runs the same in a slow test):
+
+    >>> import tempfile
+    >>> from shoefem import OptimizeParams, OptimizeSettings, run_optimize
+    >>> params = OptimizeParams(thickness_samples_m=(0.010,), seeds=(0,))
+    >>> settings = OptimizeSettings(popsize=3, maxiter=3, executor="serial")
+    >>> result = run_optimize(params, settings, store=tempfile.mkdtemp())  # doctest: +SKIP
+    >>> result.optimum.objective_m_s2 <= result.reference.objective_m_s2  # doctest: +SKIP
+    True
+    """
     problem = build_problem(params, settings, reference=reference, car=car, excitation=excitation, store=store,
                             lining=lining, rail=rail, mesh=mesh)
     return solve_optimum(problem)
 
 
 __all__ = ["CONSTRAINT_REASONS", "DesignParams", "Evaluation", "OptimizeParams", "OptimizeResult",
-           "OptimizeSettings", "Problem", "build_problem", "evaluate_design", "optimize", "solve_grid",
+           "OptimizeSettings", "Problem", "build_problem", "evaluate_design", "run_optimize", "solve_grid",
            "solve_optimum", "verify_design"]

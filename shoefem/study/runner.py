@@ -298,6 +298,24 @@ def run_study(cases: Sequence[Any], run_case: Callable[[Any], CaseResult], *,
         Progress bar over the cases: None = a bar where stderr is a terminal, else
         one line per finished case on stdout (:class:`ProgressLines`); True/False =
         the bar or nothing.
+
+    Examples
+    --------
+    Two one-second rides that differ in the shoe springs' stiffness, run in this process;
+    a second run finds both in the store. An FE study is the same call over
+    :class:`shoefem.study.cases.FECase` s with :func:`shoefem.study.cases.run_fe_case`.
+
+    >>> import dataclasses, tempfile
+    >>> from shoefem import ClusterSettings, RideCase, RideSettings, run_ride_case, run_study
+    >>> base = RideCase(settings=RideSettings(duration_s=1.0), keep_history=False)
+    >>> cases = [dataclasses.replace(base, car=dataclasses.replace(base.car, shoe_spring_stiffness_n_per_m=k))
+    ...          for k in (6.0e4, 1.2e5)]
+    >>> store, serial = tempfile.mkdtemp(), ClusterSettings(executor="serial")
+    >>> study = run_study(cases, run_ride_case, store=store, cluster=serial, progress=False)
+    >>> [outcome.ok for outcome in study.outcomes], study.computed
+    ([True, True], 2)
+    >>> run_study(cases, run_ride_case, store=store, cluster=serial, progress=False).computed
+    0
     """
     from tqdm import tqdm
 
