@@ -57,7 +57,7 @@ def test_rigid_face_along():
     np.testing.assert_allclose(surface.project(points).gap_m, 0.0, atol=1e-15)
     contact = np.array([[0.002, R * math.sin(a), -R * math.cos(a)]])
     assert surface.project(contact).gap_m[0] == pytest.approx(0.0, abs=1e-15)
-    with pytest.raises(ValueError, match="incline_axis must be 'across' or 'along'"):
+    with pytest.raises(ValueError, match="incline_axis must be one of across, along"):
         build_rail_surface("inclined", tread_radius_m=R, tread_width_m=W, incline_axis="diagonal")
 
 

@@ -5,18 +5,23 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from shoefem.fe.material_fit import ERRORS, MODES
+from shoefem.fe.materials import RUBBER_MODELS
+
 NAME = "fit-material"
 HELP = "fit Neo-Hookean, Mooney-Rivlin or Yeoh constants to test data; writes a [material] table"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    for mode, what in (("uniaxial", "uniaxial tension"), ("biaxial", "equibiaxial tension"),
-                       ("planar", "planar tension (pure shear)")):
+    what_of = {"uniaxial": "uniaxial tension", "biaxial": "equibiaxial tension",
+               "planar": "planar tension (pure shear)"}
+    for mode in MODES:
+        what = what_of[mode]
         parser.add_argument(f"--{mode}", metavar="FILE.csv", required=mode == "uniaxial",
                             help=f"{what} test: columns stretch, nominal_stress_pa (a file with a mode column "
                                  f"gives its '{mode}' rows)")
-    parser.add_argument("--model", required=True, choices=("neo-hookean", "mooney-rivlin", "yeoh"))
-    parser.add_argument("--error", default="relative", choices=("relative", "absolute"),
+    parser.add_argument("--model", required=True, choices=tuple(RUBBER_MODELS))
+    parser.add_argument("--error", default="relative", choices=ERRORS,
                         help="least squares of relative (default) or absolute stress errors")
     volume = parser.add_mutually_exclusive_group()
     volume.add_argument("--d1-per-pa", type=float, metavar="D1",
@@ -38,7 +43,7 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.exists() and (not out.is_dir() or any(out.iterdir())):
         raise ValueError(f"--out {str(out)!r} exists and is not an empty folder; choose a new one")
-    tests = [load_test_csv(getattr(args, mode), mode) for mode in ("uniaxial", "biaxial", "planar")
+    tests = [load_test_csv(getattr(args, mode), mode) for mode in MODES
              if getattr(args, mode)]
     fit = fit_material(tests, args.model, error=args.error)
     if fit.optimizer_status <= 0:

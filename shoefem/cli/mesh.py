@@ -6,6 +6,8 @@ import argparse
 from pathlib import Path
 
 from shoefem.cli._common import add_config_arguments, add_output_arguments, check_new_output, params_from_args
+from shoefem.fe.mesh_density import RESOLUTIONS
+from shoefem.fe.rail_surface import RAIL_SHAPES
 
 NAME = "mesh"
 HELP = "build the all-hexahedral lining and rail meshes (gmsh) and report their quality"
@@ -15,9 +17,9 @@ _REFERENCE_RESOLUTIONS = ("coarse", "fine")
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_config_arguments(parser)
-    parser.add_argument("--resolution", default="coarse", choices=("coarse", "medium", "fine", "study"),
+    parser.add_argument("--resolution", default="coarse", choices=RESOLUTIONS,
                         help="mesh density preset, refined by [mesh] in --config and by --set (default coarse)")
-    parser.add_argument("--rail-shape", choices=("flat", "inclined", "concave"),
+    parser.add_argument("--rail-shape", choices=RAIL_SHAPES,
                         help="rail contact face (overrides [rail] shape)")
     parser.add_argument("--reference", action="store_true",
                         help="write the reference set instead: the lining and every rail shape at the "
@@ -42,7 +44,7 @@ def _params(args: argparse.Namespace):
 
 
 def _write_reference(out: Path, final: Path) -> None:
-    from shoefem.fe.geometry import RAIL_SHAPES, LiningParams, MeshSettings, RailParams, write_lining_msh, write_rail_msh
+    from shoefem.fe.geometry import LiningParams, MeshSettings, RailParams, write_lining_msh, write_rail_msh
 
     lining = LiningParams()
     for resolution in _REFERENCE_RESOLUTIONS:

@@ -16,11 +16,12 @@ from pathlib import Path
 from typing import ClassVar
 
 from shoefem.cli._common import add_config_arguments, add_output_arguments, check_new_output, params_from_args
+from shoefem.fe.kernels import FORMULATIONS
+from shoefem.fe.mesh_density import RESOLUTIONS
+from shoefem.fe.rail_surface import RAIL_SHAPES
 
 NAME = "solve"
 HELP = "push the rail into the lining in load steps: force-deformation curve, stiffness, fields"
-
-FORMULATIONS = ("mixed", "full")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -60,14 +61,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--material", metavar="NAME|FILE.toml",
                         help="library rubber (shoefem materials) or a [material] TOML file; own constants: "
                              "--set model=yeoh --set c10_pa=... (c01_pa, c20_pa, c30_pa, d1_per_pa) or --set shore_a=S")
-    parser.add_argument("--rail-shape", choices=("flat", "inclined", "concave"), help="rail face ([rail] shape)")
+    parser.add_argument("--rail-shape", choices=RAIL_SHAPES, help="rail face ([rail] shape)")
     parser.add_argument("--friction", type=float, metavar="MU", help="Coulomb friction coefficient")
     parser.add_argument("--rigid-rail", action="store_true", help="rigid analytic rail instead of meshed steel")
     target = parser.add_mutually_exclusive_group()
     target.add_argument("--force-n", type=float, metavar="F", help="force control to F newtons")
     target.add_argument("--approach-m", type=float, metavar="D", help="displacement control to D metres")
     parser.add_argument("--steps", type=int, metavar="N", help="nominal number of load steps ([load] steps)")
-    parser.add_argument("--resolution", default="coarse", choices=("coarse", "medium", "fine", "study"),
+    parser.add_argument("--resolution", default="coarse", choices=RESOLUTIONS,
                         help="mesh preset, refined by [mesh] in --config and by --set (default coarse)")
     parser.add_argument("--warp", type=float, default=1.0, metavar="X",
                         help="displacement scale of deformed.png (default 1, true scale)")

@@ -8,6 +8,8 @@ import sys
 from pathlib import Path
 
 from shoefem.cli._common import add_config_arguments, add_output_arguments, check_resumable_output
+from shoefem.fe.mesh_density import RESOLUTIONS
+from shoefem.fe.rail_surface import RAIL_SHAPES
 
 NAME = "study"
 HELP = "FE lining study over materials, thicknesses, friction, rail shapes, loads, meshes (Dask, resumable)"
@@ -43,9 +45,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "one rubber's constants: --set model=... --set c10_pa=... or --set shore_a=S")
     parser.add_argument("--thickness-m", nargs="+", type=float, metavar="T", help="lining thicknesses, m")
     parser.add_argument("--friction", nargs="+", type=float, metavar="MU", help="friction coefficients")
-    parser.add_argument("--rail-shape", nargs="+", choices=("flat", "inclined", "concave"), help="rail shapes")
+    parser.add_argument("--rail-shape", nargs="+", choices=RAIL_SHAPES, help="rail shapes")
     parser.add_argument("--force-n", nargs="+", type=float, metavar="F", help="target contact forces, N")
-    parser.add_argument("--mesh", nargs="+", metavar="PRESET", help="mesh presets (coarse, medium, fine, study)")
+    parser.add_argument("--mesh", nargs="+", choices=RESOLUTIONS, metavar="PRESET",
+                        help=f"mesh presets ({', '.join(RESOLUTIONS)})")
     parser.add_argument("--sweeps", action="store_true",
                         help="vary one axis at a time about the base case of --config/--set (default: the full grid)")
     parser.add_argument("--rigid-rail", action="store_true", help="rigid analytic rail instead of meshed steel")

@@ -5,7 +5,9 @@ from __future__ import annotations
 import argparse
 import json
 
+from shoefem.fe.kernels import FORMULATIONS
 from shoefem.fe.linsolve import LINEAR_SOLVERS
+from shoefem.fe.materials import RUBBER_MODELS
 
 NAME = "verify"
 HELP = "verification cases of the FE solver (block: compressed rubber block)"
@@ -16,8 +18,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     block = cases.add_parser("block", help="rubber block compressed between bonded plates",
                              description="Rubber block on [0,LX]x[0,LY]x[0,LZ], bottom fixed, top fixed in x, y "
                                          "and moved by -D in z in N equal steps; prints the top-face force per step.")
-    block.add_argument("--formulation", choices=("full", "mixed"), default="mixed")
-    block.add_argument("--model", choices=("neo-hookean", "mooney-rivlin", "yeoh"), default="neo-hookean",
+    block.add_argument("--formulation", choices=FORMULATIONS, default="mixed")
+    block.add_argument("--model", choices=tuple(RUBBER_MODELS), default="neo-hookean",
                        help="rubber model (docs/materials.md); its constants below, the others stay 0")
     block.add_argument("--c10-pa", type=float, default=0.5e6, metavar="X")
     block.add_argument("--c01-pa", type=float, default=0.0, metavar="X", help="Mooney-Rivlin C01, Pa")

@@ -39,6 +39,7 @@ import numpy as np
 from shoefem.fe.mesh_density import MeshSettings, progression_ratio, symmetric_layer_heights
 from shoefem.atomic import write_atomically
 from shoefem.fe.meshes import load_mesh
+from shoefem.fe.rail_surface import INCLINE_AXES, RAIL_SHAPES
 from shoefem.validation import check_positive, check_range
 
 __all__ = [
@@ -58,8 +59,6 @@ LINING_CUT_NEG = "lining_cut_neg"
 LINING_CUT_POS = "lining_cut_pos"
 LINING_SIDE = "lining_side"
 RAIL_SIDE = "rail_side"
-RAIL_SHAPES = ("flat", "inclined", "concave")
-INCLINE_AXES = ("across", "along")
 
 _MAX_REVOLVE_DEG = 120.0  # gmsh's geo kernel revolves by less than 180 degrees per call
 

@@ -138,7 +138,7 @@ class MaterialParams:
     def __post_init__(self):
         if self.model not in ("", *RUBBER_MODELS):
             raise ValueError(f"model must be one of {', '.join(RUBBER_MODELS)}, got {self.model!r}")
-        for name in ("c10_pa", "c01_pa", "c20_pa", "c30_pa", "d1_per_pa"):
+        for name in _CONSTANT_FIELDS:
             object.__setattr__(self, name, float(getattr(self, name)))
         object.__setattr__(self, "shore_a", check_nonnegative("shore_a", self.shore_a))
         self.build()

@@ -50,6 +50,7 @@ import numpy as np
 from shoefem.validation import check_finite, check_positive, check_range
 
 RAIL_SHAPES = ("flat", "inclined", "concave")
+INCLINE_AXES = ("across", "along")
 
 
 class SurfaceProjection(NamedTuple):
@@ -179,7 +180,7 @@ def build_rail_surface(shape: str, *, tread_radius_m: float, tread_width_m: floa
             return PlaneSurface(point_m=(0.0, radius * math.sin(alpha), -radius * math.cos(alpha)),
                                 normal=(0.0, -math.sin(alpha), math.cos(alpha)))
         if incline_axis != "across":
-            raise ValueError(f"incline_axis must be 'across' or 'along', got {incline_axis!r}")
+            raise ValueError(f"incline_axis must be one of {', '.join(INCLINE_AXES)}, got {incline_axis!r}")
         corner = math.copysign(half_tread, alpha)
         return PlaneSurface(point_m=(corner, 0.0, -radius),
                             normal=(-math.sin(alpha), 0.0, math.cos(alpha)))

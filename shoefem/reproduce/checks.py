@@ -12,6 +12,7 @@ from typing import Mapping, NamedTuple, Sequence
 
 import numpy as np
 
+from shoefem.fe.rail_surface import RAIL_SHAPES
 from shoefem.report import Conclusion
 
 STUDY_FORCE_N = 50.0
@@ -122,7 +123,7 @@ def check_rail_shapes(points: Mapping[str, CurvePoint | None]) -> list[Conclusio
               "the concave rail influences the stiffness more significantly")
     tests = (f"secant stiffness at 50 N of the inclined rail within {SMALL_CHANGE:.0%} of the flat one",
              "|k_concave - k_flat| > |k_inclined - k_flat| (secant stiffness at 50 N)")
-    needed = ("flat", "inclined", "concave")
+    needed = RAIL_SHAPES
     bad = [name for name in needed if points.get(name) is None]
     if bad:
         return [_missing(where, claim, test, bad) for claim, test in zip(claims, tests)]

@@ -34,7 +34,7 @@ from pathlib import Path
 
 from shoefem.dynamics.car import CarParams, compute_natural_frequencies
 from shoefem.dynamics.excitation import ExcitationParams
-from shoefem.fe.geometry import INCLINE_AXES
+from shoefem.fe.rail_surface import INCLINE_AXES, RAIL_SHAPES
 from shoefem.curve.lining_curve import RollerPair
 from shoefem.study.lookup import export_lookup
 from shoefem.report import Conclusion, Figure, Paragraph, Section, Table, write_report
@@ -70,7 +70,7 @@ class ReproducePlan:
         base = FECase(load=load, settings=settings, rigid_rail=quick, mesh_preset="coarse")
         # frictional cases are the slowest (unsymmetric solves): listed first, they start first
         axes = {"friction": [0.0, 0.6] if quick else [0.0, 0.2, 0.4, 0.6],
-                "rail_shape": ["flat", "inclined", "concave"],
+                "rail_shape": list(RAIL_SHAPES),
                 "thickness_m": [0.008, 0.010, 0.012] if quick else [0.006, 0.008, 0.010, 0.012],
                 "material": ["neoprene", "natural-rubber", "nitrile", "polyurethane"]}
         return cls(base=base, axes=axes, seeds=4 if quick else 8, ride=RideSettings(duration_s=10.0))

@@ -25,7 +25,9 @@ from shoefem.dynamics.excitation import ExcitationParams
 from shoefem.fe.geometry import LiningParams, MeshSettings, RailParams
 from shoefem.curve.lining_curve import DEFAULT_PRELOAD_N, LiningCurve, RollerPair
 from shoefem.fe.material_library import MATERIAL_LIBRARY, MaterialParams, get_material, load_material
+from shoefem.fe.kernels import FORMULATIONS
 from shoefem.fe.materials import RUBBER_TYPES, NeoHookean, Rubber
+from shoefem.fe.rail_surface import INCLINE_AXES, RAIL_SHAPES
 from shoefem.fe.mesh_density import RESOLUTIONS
 from shoefem.dynamics.ride_run import RideSettings, run_ride
 from shoefem.fe.roller import LoadSteps, run_roller
@@ -33,17 +35,15 @@ from shoefem.fe.solver import SolverSettings
 from shoefem.study.runner import CaseResult, expand_grid, expand_sweeps
 from shoefem.validation import check_nonnegative, check_positive
 
-FORMULATIONS = ("mixed", "full")
-
 #: CLI axis name -> (FECase field path, value type, meaning)
 FE_AXES = {
     "material": ("material", str, "lining material (library name, or a [material] .toml file)"),
     "thickness_m": ("lining.thickness_m", float, "lining thickness, m"),
     "friction": ("contact.friction_coefficient", float, "Coulomb friction coefficient"),
-    "rail_shape": ("rail.shape", str, "rail face: flat, inclined, concave"),
-    "incline_axis": ("rail.incline_axis", str, "axis of an inclined rail's tilt: across, along"),
+    "rail_shape": ("rail.shape", str, f"rail face: {', '.join(RAIL_SHAPES)}"),
+    "incline_axis": ("rail.incline_axis", str, f"axis of an inclined rail's tilt: {', '.join(INCLINE_AXES)}"),
     "force_n": ("load.force_n", float, "target contact force, N"),
-    "mesh": ("mesh_preset", str, "mesh preset: coarse, medium, fine, study"),
+    "mesh": ("mesh_preset", str, f"mesh preset: {', '.join(RESOLUTIONS)}"),
     "c10_pa": ("c10_pa", float, "user Neo-Hookean C10, Pa (with d1_per_pa)"),
     "d1_per_pa": ("d1_per_pa", float, "user Neo-Hookean D1, 1/Pa (with c10_pa)"),
     "shore_a": ("shore_a", float, "Shore A hardness, Neo-Hookean by Gent's relation (docs/materials.md)"),

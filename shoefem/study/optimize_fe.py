@@ -30,6 +30,7 @@ import numpy as np
 
 from shoefem.fe.contact import ContactParams
 from shoefem.fe.geometry import LiningParams, MeshSettings, RailParams
+from shoefem.fe.kernels import FORMULATIONS
 from shoefem.fe.materials import NeoHookean, Rubber, get_material
 from shoefem.fe.roller import LoadSteps, run_roller
 from shoefem.study.runner import CaseResult, ClusterSettings, run_study
@@ -74,6 +75,8 @@ class CurveCase:
     def __post_init__(self):
         check_positive("approach_m", self.approach_m)
         check_min_int("steps", self.steps, 1)
+        if self.formulation not in FORMULATIONS:
+            raise ValueError(f"formulation must be one of {', '.join(FORMULATIONS)}, got {self.formulation!r}")
 
 
 def run_curve_case(case: CurveCase) -> CaseResult:
