@@ -24,6 +24,7 @@ OVERRIDES = {
     "solve": ["friction_coefficient=0.3", "material=treloar-yeoh", "linear_solver=scipy"],
     "study": ["force_n=80", "linear_solver=scipy"],
     "theory": ["rail_rigid=true"],
+    "verify": ["divisions=4,4,2", "formulation=full", "steps=3"],
 }
 
 

@@ -19,13 +19,15 @@ HELP = ("print the full TOML config a command reads: every table and field with 
         "--config and --set applied")
 
 #: the subcommands with a ``parameter_groups()`` (tests/test_config_show.py checks the list)
-COMMANDS = ("control-study", "mesh", "modes", "optimize", "ride", "ride-study", "solve", "study", "theory")
+COMMANDS = ("control-study", "mesh", "modes", "optimize", "ride", "ride-study", "solve", "study", "theory",
+            "verify")
 
 _NOTES = {
     "mesh": "[mesh] starts from the coarse preset here; --resolution picks another one",
     "solve": "[mesh] starts from the coarse preset here; --resolution picks another one",
     "study": "the base case; the axes come from --study FILE ([study]) and the axis flags",
 }
+_USAGE = {"verify": "verify block"}     # the command line that reads the file
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -47,8 +49,9 @@ def format_effective_config(command: str, config_file: str | None = None, overri
 
     groups = build_groups(groups_of(command), load_toml(config_file), overrides)
     sources = ", ".join(["defaults", *([config_file] if config_file else []), *(f"--set {o}" for o in overrides)])
-    header = [f"shoefem {command}: its full configuration (SI units), from {sources}",
-              f"use: shoefem {command} --config FILE.toml ...; its dedicated flags win over FILE, --set over both",
+    usage = _USAGE.get(command, command)
+    header = [f"shoefem {usage}: its full configuration (SI units), from {sources}",
+              f"use: shoefem {usage} --config FILE.toml ...; its dedicated flags win over FILE, --set over both",
               *([_NOTES[command]] if command in _NOTES else [])]
     return format_toml(groups, header=header, comments=True)
 
