@@ -36,23 +36,56 @@ class StressField:
     von_mises_pa: np.ndarray
 
 
+def linear_stress(geometry, u_nodes: np.ndarray, material: LinearElastic) -> np.ndarray:
+    """Element-averaged small-strain Hooke stress, Pa, shape (E, 3, 3).
+
+    ``sigma = lambda tr(eps) I + 2 mu eps`` with ``eps = sym(grad u)`` at each Gauss point,
+    averaged over the element with the quadrature weights.
+    """
+    grad = deformation_gradient(geometry, u_nodes) - np.eye(3)
+    eps = 0.5 * (grad + np.swapaxes(grad, -1, -2))
+    tr = np.trace(eps, axis1=-2, axis2=-1)[..., None, None]
+    sigma_q = material.lame_lambda_pa * tr * np.eye(3) + 2.0 * material.shear_modulus_pa * eps
+    w = geometry.weight
+    return np.einsum("eq,eqij->eij", w, sigma_q) / w.sum(axis=1)[:, None, None]
+
+
+def element_stress(geometry, u_nodes: np.ndarray, material, formulation: str) -> np.ndarray:
+    """Element Cauchy stress of one body, Pa, (E, 3, 3): Hooke for a linear-elastic body
+    (:func:`linear_stress`), else the hyperelastic ``J^-1 P F^T`` of its formulation."""
+    if isinstance(material, LinearElastic):
+        return linear_stress(geometry, u_nodes, material)
+    return cauchy_stress(geometry, u_nodes, material=material, formulation=formulation)
+
+
 def compute_stress(system: MechanicalSystem, step: StepResult) -> dict[str, StressField]:
     """Stress of every body at a converged step, keyed by body name."""
     fields = {}
     for body in system.bodies:
         u_nodes = step.displacement_m[system.body_dofs(body.name)].reshape(-1, 3)
-        geometry, material = system.geometry[body.name], body.material
-        if isinstance(material, LinearElastic):
-            grad = deformation_gradient(geometry, u_nodes) - np.eye(3)
-            eps = 0.5 * (grad + np.swapaxes(grad, -1, -2))
-            tr = np.trace(eps, axis1=-2, axis2=-1)[..., None, None]
-            sigma_q = material.lame_lambda_pa * tr * np.eye(3) + 2.0 * material.shear_modulus_pa * eps
-            w = geometry.weight
-            sigma = np.einsum("eq,eqij->eij", w, sigma_q) / w.sum(axis=1)[:, None, None]
-        else:
-            sigma = cauchy_stress(geometry, u_nodes, material=material, formulation=body.formulation)
+        sigma = element_stress(system.geometry[body.name], u_nodes, body.material, body.formulation)
         fields[body.name] = StressField(cauchy_pa=sigma, von_mises_pa=von_mises(sigma))
     return fields
+
+
+FIELD_FORMATS = (".vtu", ".xdmf")
+
+
+def write_mesh_fields(path: str | os.PathLike, mesh, *, point_data: dict, cell_data: dict) -> Path:
+    """One body's hexahedral mesh with its point and cell data as VTU or XDMF (by the
+    suffix of ``path``), written under a temporary name and renamed when complete."""
+    import meshio
+    from skfem.io.meshio import to_meshio
+
+    path = Path(path)
+    if path.suffix not in FIELD_FORMATS:
+        raise ValueError(f"export path must end in {' or '.join(FIELD_FORMATS)}, got {path}")
+    cells = to_meshio(mesh).cells_dict["hexahedron"]
+    data = meshio.Mesh(mesh.p.T, [("hexahedron", cells)], point_data=point_data,
+                       cell_data={name: [values] for name, values in cell_data.items()})
+    # XDMF with the data inline as XML: one self-contained file (no side .h5 to rename)
+    options = {"file_format": "xdmf", "data_format": "XML"} if path.suffix == ".xdmf" else {"file_format": "vtu"}
+    return write_atomically(path, lambda name: meshio.write(name, data, **options))
 
 
 def export_step(system: MechanicalSystem, step: StepResult, path: str | os.PathLike) -> list[Path]:
@@ -60,25 +93,18 @@ def export_step(system: MechanicalSystem, step: StepResult, path: str | os.PathL
 
     ``path`` like ``out/step_010.vtu`` gives ``out/step_010_<body>.vtu``. Point data:
     ``displacement_m``; cell data: ``cauchy_stress_pa`` (9 components), ``von_mises_pa``.
-    Files are written under a temporary name and renamed when complete.
     """
-    import meshio
-    from skfem.io.meshio import to_meshio
-
     path = Path(path)
-    if path.suffix not in (".vtu", ".xdmf"):
-        raise ValueError(f"export path must end in .vtu or .xdmf, got {path}")
+    if path.suffix not in FIELD_FORMATS:
+        raise ValueError(f"export path must end in {' or '.join(FIELD_FORMATS)}, got {path}")
     path.parent.mkdir(parents=True, exist_ok=True)
     stresses = compute_stress(system, step)
     written = []
     for body in system.bodies:
         u_nodes = step.displacement_m[system.body_dofs(body.name)].reshape(-1, 3)
         stress = stresses[body.name]
-        mesh = to_meshio(body.mesh, point_data={"displacement_m": u_nodes})
-        mesh.cell_data = {"cauchy_stress_pa": [stress.cauchy_pa.reshape(-1, 9)],
-                          "von_mises_pa": [stress.von_mises_pa]}
-        target = path.with_name(f"{path.stem}_{body.name}{path.suffix}")
-        # XDMF with the data inline as XML: one self-contained file (no side .h5 to rename)
-        options = {"file_format": "xdmf", "data_format": "XML"} if path.suffix == ".xdmf" else {"file_format": "vtu"}
-        written.append(write_atomically(target, lambda name: meshio.write(name, mesh, **options)))
+        written.append(write_mesh_fields(path.with_name(f"{path.stem}_{body.name}{path.suffix}"), body.mesh,
+                                         point_data={"displacement_m": u_nodes},
+                                         cell_data={"cauchy_stress_pa": stress.cauchy_pa.reshape(-1, 9),
+                                                    "von_mises_pa": stress.von_mises_pa}))
     return written

@@ -17,7 +17,8 @@ collection whose "time" is the approach in metres. Point data ``displacement_m``
 lining point data ``contact_pressure_pa`` and ``contact_state`` (0 open or not a tread
 node, 1 stick, 2 slip; frictionless contact counts pressed nodes as slip); cell data
 ``von_mises_pa`` (element-averaged Cauchy stress: Neo-Hookean for the lining,
-small-strain Hooke for the steel rail).
+small-strain Hooke for the steel rail; :func:`shoefem.fe.fields.element_stress`, and the
+files by :func:`shoefem.fe.fields.write_mesh_fields`, the one VTU/XDMF writer).
 """
 
 from __future__ import annotations
@@ -31,8 +32,8 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from shoefem.fe.geometry import LINING
-from shoefem.fe.kernels import cauchy_stress, deformation_gradient, von_mises
-from shoefem.fe.materials import LinearElastic
+from shoefem.fe.fields import element_stress, write_mesh_fields
+from shoefem.fe.kernels import von_mises
 from shoefem.atomic import write_atomically
 
 CURVE_COLUMNS = ("step", "deflection_m", "force_n", "tangent_stiffness_n_per_m",
@@ -126,15 +127,6 @@ def export_summary_json(path: str | Path, summary: RollerSummary, **extra) -> Pa
     return write_atomically(Path(path), lambda name: Path(name).write_text(text))
 
 
-def _hooke_von_mises(geometry, u_nodes, material: LinearElastic) -> np.ndarray:
-    F = deformation_gradient(geometry, u_nodes)
-    eps = 0.5 * (F + np.swapaxes(F, -1, -2)) - np.eye(3)
-    trace = np.trace(eps, axis1=-2, axis2=-1)[..., None, None]
-    sigma = material.lame_lambda_pa * trace * np.eye(3) + 2.0 * material.shear_modulus_pa * eps
-    w = geometry.weight
-    return von_mises(np.einsum("eq,eqij->eij", w, sigma) / w.sum(axis=1)[:, None, None])
-
-
 def compute_body_fields(model, result, state: int) -> dict[str, dict]:
     """Fields of every meshed body at ``state``: ``{body: {"mesh", "point_data",
     "cell_data"}}`` (see the module docstring for the names)."""
@@ -144,12 +136,7 @@ def compute_body_fields(model, result, state: int) -> dict[str, dict]:
     for body in system.bodies:
         start = system.node_offset[body.name]
         u_nodes = u[start:start + body.mesh.nvertices]
-        geometry = system.geometry[body.name]
-        if isinstance(body.material, LinearElastic):
-            mises = _hooke_von_mises(geometry, u_nodes, body.material)
-        else:
-            sigma = cauchy_stress(geometry, u_nodes, material=body.material, formulation=body.formulation)
-            mises = von_mises(sigma)
+        mises = von_mises(element_stress(system.geometry[body.name], u_nodes, body.material, body.formulation))
         point_data = {"displacement_m": u_nodes.copy()}
         if body.name == LINING:
             pressure = np.zeros(body.mesh.nvertices)
@@ -162,16 +149,6 @@ def compute_body_fields(model, result, state: int) -> dict[str, dict]:
     return out
 
 
-def _write_vtu(path: Path, mesh, point_data, cell_data) -> None:
-    import meshio
-    from skfem.io.meshio import to_meshio
-
-    cells = to_meshio(mesh).cells_dict["hexahedron"]
-    data = meshio.Mesh(mesh.p.T, [("hexahedron", cells)], point_data=point_data,
-                       cell_data={name: [values] for name, values in cell_data.items()})
-    meshio.write(str(path), data, file_format="vtu")
-
-
 def export_fields(directory: str | Path, model, result, *, name: str = "fields") -> Path:
     """Write ``directory/name/<body>_<state>.vtu`` for every body and state and the
     collection ``directory/name.pvd`` (time = approach, m; one part per body)."""
@@ -182,7 +159,7 @@ def export_fields(directory: str | Path, model, result, *, name: str = "fields")
     for state, approach in enumerate(result.approach_m):
         for part, (body, fields) in enumerate(compute_body_fields(model, result, state).items()):
             vtu = folder / f"{body}_{state:04d}.vtu"
-            _write_vtu(vtu, fields["mesh"], fields["point_data"], fields["cell_data"])
+            write_mesh_fields(vtu, fields["mesh"], point_data=fields["point_data"], cell_data=fields["cell_data"])
             entries.append(f'    <DataSet timestep="{float(approach)!r}" part="{part}" name={quoteattr(body)} '
                            f'file={quoteattr(f"{name}/{vtu.name}")}/>')
     text = "\n".join(['<?xml version="1.0"?>',
