@@ -5,6 +5,10 @@ Everything is built in a hidden temporary folder next to ``--out`` and renamed t
 the end, so a failed solve (bad input, non-convergence, an unreachable force) leaves no
 folder that looks like a finished result. ``case.toml`` holds every parameter group in
 full; ``shoefem solve --config DIR/case.toml --out OTHER`` repeats the run.
+
+The solve is a study case: the parameters become a :class:`shoefem.study.cases.FECase`
+(with the full ``[mesh]`` table) run by :func:`shoefem.study.cases.solve_fe_case`, the
+function behind every case of ``shoefem study``.
 """
 
 from __future__ import annotations
@@ -124,22 +128,22 @@ def format_case_toml(params: dict[str, object]) -> str:
     return format_toml(list(params.values()), header=["shoefem solve: the full parameters of this case (SI units)"])
 
 
+def fe_case(params):
+    """The study case type (:class:`shoefem.study.cases.FECase`) of a solve's parameters."""
+    from shoefem.fe.geometry import check_rail_fits
+    from shoefem.study.cases import FECase
+
+    check_rail_fits(params["rail"], params["lining"])
+    return FECase(lining=params["lining"], rail=params["rail"], contact=params["contact"], load=params["load"],
+                  settings=params["solver"], material=lining_material(params), mesh=params["mesh"],
+                  rigid_rail=params["case"].rigid_rail, formulation=params["case"].formulation)
+
+
 def _solve(params):
-    from shoefem.fe.geometry import build_lining_mesh, build_rail_mesh, check_rail_fits
-    from shoefem.fe.roller import build_roller_model, solve_roller
-
-
-    case, lining, rail, mesh = params["case"], params["lining"], params["rail"], params["mesh"]
-    check_rail_fits(rail, lining)
-    lining_mesh = build_lining_mesh(lining, mesh)
-    rail_mesh = None if case.rigid_rail else build_rail_mesh(rail, lining, mesh)
-    model = build_roller_model(lining_mesh, rail_mesh, lining=lining, rail=rail,
-                               material=lining_material(params), contact=params["contact"],
-                               formulation=case.formulation)
-    import sys
+    from shoefem.study.cases import solve_fe_case
 
     progress = None if sys.stderr.isatty() else "lines"   # a bar on a terminal, else a line per step
-    return model, solve_roller(model, params["load"], params["solver"], progress=progress)
+    return solve_fe_case(fe_case(params), progress=progress)
 
 
 def _write_results(folder: Path, params, model, result, warp: float) -> None:

@@ -178,15 +178,27 @@ def solve_roller(model: RollerModel, load: LoadSteps = LoadSteps(),
     return result
 
 
+def build_roller(*, lining: LiningParams = LiningParams(), rail: RailParams = RailParams(),
+                 mesh: MeshSettings = MeshSettings(), material: NeoHookean | None = None,
+                 contact: ContactParams = ContactParams(), rigid_rail: bool = False,
+                 formulation: str = "mixed", steel: LinearElastic = LinearElastic()) -> RollerModel:
+    """Mesh the lining (and the steel rail unless ``rigid_rail``) and build the model;
+    ``material`` defaults to the reference lining's ``study-rubber`` (C10 = 0.5 MPa,
+    D1 = 0.001 1/MPa, docs/materials.md)."""
+    material = get_material("study-rubber") if material is None else material
+    lining_mesh = build_lining_mesh(lining, mesh)
+    rail_mesh = None if rigid_rail else build_rail_mesh(rail, lining, mesh)
+    return build_roller_model(lining_mesh, rail_mesh, lining=lining, rail=rail, material=material,
+                              contact=contact, formulation=formulation, steel=steel)
+
+
 def run_roller(*, lining: LiningParams = LiningParams(), rail: RailParams = RailParams(),
                mesh: MeshSettings = MeshSettings(), material: NeoHookean | None = None,
                contact: ContactParams = ContactParams(), load: LoadSteps = LoadSteps(),
                settings: SolverSettings = SolverSettings(), rigid_rail: bool = False,
                formulation: str = "mixed", steel: LinearElastic = LinearElastic(),
                progress: bool | None = None) -> RollerResult:
-    """Mesh the lining (and the steel rail unless ``rigid_rail``), build the model and
-    push the rail in; ``material`` defaults to the reference lining's ``study-rubber``
-    (C10 = 0.5 MPa, D1 = 0.001 1/MPa, docs/materials.md).
+    """Build the model (:func:`build_roller`) and push the rail in (:func:`solve_roller`).
 
     Examples
     --------
@@ -199,10 +211,6 @@ def run_roller(*, lining: LiningParams = LiningParams(), rail: RailParams = Rail
     >>> round(float(result.force_n[-1]), 6), f"{result.secant_stiffness_n_per_m / 1e3:.2g} kN/m"
     (50.0, '1.3e+02 kN/m')
     """
-    material = get_material("study-rubber") if material is None else material
-    lining_mesh = build_lining_mesh(lining, mesh)
-    rail_mesh = None if rigid_rail else build_rail_mesh(rail, lining, mesh)
-    model = build_roller_model(lining_mesh, rail_mesh, lining=lining, rail=rail,
-                               material=material, contact=contact, formulation=formulation,
-                               steel=steel)
+    model = build_roller(lining=lining, rail=rail, mesh=mesh, material=material, contact=contact,
+                         rigid_rail=rigid_rail, formulation=formulation, steel=steel)
     return solve_roller(model, load, settings, progress=progress)

@@ -196,7 +196,8 @@ def _parameter_tables(plan: ReproducePlan, cluster: ClusterSettings, version: st
         else:
             yield prefix, value
 
-    fe = [[k, str(v)] for k, v in flat("", case_params(plan.base)) if k != "type"]
+    # a None field (FECase.mesh: the preset mesh_preset is used) says nothing
+    fe = [[k, str(v)] for k, v in flat("", case_params(plan.base)) if k != "type" and v is not None]
     sweeps = [[name, ", ".join(map(str, values))] for name, values in plan.axes.items()]
     car = [[k, v] for k, v in dataclasses.asdict(CarParams()).items()]
     ride = [[k, str(v)] for k, v in {**dataclasses.asdict(plan.ride), "excitation": plan.excitation_kind,

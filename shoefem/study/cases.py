@@ -1,7 +1,8 @@
 """The case types of studies and their pure case functions.
 
 - :class:`FECase` / :func:`run_fe_case`: one lining design pushed by its rail
-  (:func:`shoefem.fe.roller.run_roller`); the result's table is the force-deflection curve.
+  (:func:`solve_fe_case`, which ``shoefem solve`` runs too); the result's table is the
+  force-deflection curve.
 - :class:`RideCase` / :func:`run_ride_case`: one ride of the 8-DOF car (linear lining,
   or the nonlinear roller pair from a lookup table) and its natural frequencies; cheap,
   so it also exercises the study machinery in tests.
@@ -30,7 +31,7 @@ from shoefem.fe.materials import RUBBER_TYPES, NeoHookean, Rubber
 from shoefem.fe.rail_surface import INCLINE_AXES, RAIL_SHAPES
 from shoefem.fe.mesh_density import RESOLUTIONS
 from shoefem.dynamics.ride_run import RideSettings, run_ride
-from shoefem.fe.roller import LoadSteps, run_roller
+from shoefem.fe.roller import LoadSteps, RollerModel, RollerResult, build_roller, solve_roller
 from shoefem.fe.solver import SolverSettings
 from shoefem.study.runner import CaseResult, expand_grid, expand_sweeps
 from shoefem.validation import check_nonnegative, check_positive
@@ -69,6 +70,8 @@ class FECase:
         Shore A hardness (10-90) instead: Neo-Hookean by Gent's relation; 0 = not given.
     mesh_preset : str
         Mesh resolution preset (``coarse``, ``medium``, ``fine``, ``study``).
+    mesh : MeshSettings or None
+        An explicit mesh instead of the preset (``shoefem solve``'s ``[mesh]`` table).
     rigid_rail : bool
         Rigid analytic rail face instead of the meshed steel rail.
     formulation : str
@@ -90,6 +93,7 @@ class FECase:
     mesh_preset: str = "coarse"
     rigid_rail: bool = False
     formulation: str = "mixed"
+    mesh: MeshSettings | None = None
 
     def __post_init__(self):
         if isinstance(self.material, str) and self.material.endswith(".toml"):
@@ -114,6 +118,13 @@ class FECase:
             raise ValueError(f"formulation must be one of {', '.join(FORMULATIONS)}, got {self.formulation!r}")
         if not isinstance(self.rigid_rail, bool):
             raise ValueError(f"rigid_rail must be true or false, got {self.rigid_rail!r}")
+        if self.mesh is not None and not isinstance(self.mesh, MeshSettings):
+            raise ValueError(f"mesh must be MeshSettings or None, got {self.mesh!r}")
+
+    @property
+    def mesh_settings(self) -> MeshSettings:
+        """The mesh of the case: ``mesh``, else the preset ``mesh_preset``."""
+        return self.mesh if self.mesh is not None else MeshSettings.preset(self.mesh_preset)
 
     @property
     def lining_material(self) -> Rubber:
@@ -128,14 +139,19 @@ class FECase:
     neo_hookean = lining_material     # the name before Mooney-Rivlin and Yeoh
 
 
+def solve_fe_case(case: FECase, *, progress: bool | str | None = False) -> tuple[RollerModel, RollerResult]:
+    """The model of ``case`` and its solve: what a study case and ``shoefem solve`` compute
+    (``progress`` as for :func:`shoefem.fe.roller.solve_roller`)."""
+    model = build_roller(lining=case.lining, rail=case.rail, mesh=case.mesh_settings, material=case.lining_material,
+                         contact=case.contact, rigid_rail=case.rigid_rail, formulation=case.formulation)
+    return model, solve_roller(model, case.load, case.settings, progress=progress)
+
+
 def run_fe_case(case: FECase) -> CaseResult:
     """Push the rail into the lining; summary and the curve (``deflection_m``, ``force_n``,
     ``tangent_stiffness_n_per_m``, ``max_deformation_m`` per converged state)."""
     clock = time.perf_counter()
-    result = run_roller(lining=case.lining, rail=case.rail, mesh=MeshSettings.preset(case.mesh_preset),
-                        material=case.lining_material, contact=case.contact, load=case.load,
-                        settings=case.settings, rigid_rail=case.rigid_rail,
-                        formulation=case.formulation, progress=False)
+    _, result = solve_fe_case(case)
     summary = {
         "max_time_varying_stiffness_n_per_m": result.max_time_varying_stiffness_n_per_m,
         "secant_stiffness_n_per_m": result.secant_stiffness_n_per_m,
