@@ -8,8 +8,9 @@ import pytest
 
 from shoefem.fe.geometry import LiningParams, MeshSettings, RailParams
 from shoefem.fe.material_library import get_material
-from shoefem.study.optimize_fe import (CurveCase, ScalingError, check_c10_scaling, curve_from_table,
-                                 run_curve_case, with_c10)
+from shoefem.fe.solver import LoadSteps
+from shoefem.study.cases import FECase, run_fe_case
+from shoefem.study.optimize_fe import ScalingError, check_c10_scaling, curve_from_table, with_c10
 
 # the small sector and mesh of tests/test_contact_roller.py
 LINING = LiningParams(sector_deg=24.0)
@@ -19,7 +20,8 @@ SMALL = MeshSettings(lining_width_elements=4, lining_radial_elements=3,
                      lining_max_element_m=3e-3, lining_growth_ratio=1.5, rail_width_elements=4,
                      rail_side_elements=1, rail_depth_elements=1, rail_contact_element_m=1e-3,
                      rail_fine_zone_m=2e-3, rail_max_element_m=6e-3, rail_growth_ratio=1.6)
-CASE = CurveCase(lining=LINING, rail=RAIL, mesh=SMALL, approach_m=0.6e-3, steps=4)
+CASE = FECase(lining=LINING, rail=RAIL, mesh=SMALL, material=get_material("study-rubber"),
+              load=LoadSteps(approach_m=0.6e-3, steps=4), rigid_rail=True)
 
 
 def test_with_c10_keeps_the_poisson_ratio():
@@ -30,10 +32,10 @@ def test_with_c10_keeps_the_poisson_ratio():
 
 
 def test_force_and_peak_pressure_scale_with_c10_at_every_step_on_a_rigid_rail():
-    soft = run_curve_case(CASE)
+    soft = run_fe_case(CASE)
     hard_case = dataclasses.replace(CASE, material=with_c10(CASE.material, 1.7 * CASE.material.c10_pa))
-    hard = run_curve_case(hard_case)
-    np.testing.assert_array_equal(soft.table["approach_m"], hard.table["approach_m"])
+    hard = run_fe_case(hard_case)
+    np.testing.assert_array_equal(soft.table["deflection_m"], hard.table["deflection_m"])
     loaded = soft.table["force_n"] > 0
     assert loaded.sum() >= 3
     ratio = hard.table["force_n"][loaded] / soft.table["force_n"][loaded]

@@ -149,7 +149,8 @@ def solve_fe_case(case: FECase, *, progress: bool | str | None = False) -> tuple
 
 def run_fe_case(case: FECase) -> CaseResult:
     """Push the rail into the lining; summary and the curve (``deflection_m``, ``force_n``,
-    ``tangent_stiffness_n_per_m``, ``max_deformation_m`` per converged state)."""
+    ``tangent_stiffness_n_per_m``, ``max_deformation_m``, ``peak_pressure_pa`` per converged
+    state)."""
     clock = time.perf_counter()
     _, result = solve_fe_case(case)
     summary = {
@@ -167,7 +168,8 @@ def run_fe_case(case: FECase) -> CaseResult:
     }
     table = {"step": np.arange(result.force_n.size), "deflection_m": result.approach_m,
              "force_n": result.force_n, "tangent_stiffness_n_per_m": result.tangent_stiffness_n_per_m,
-             "max_deformation_m": result.max_deformation_m}
+             "max_deformation_m": result.max_deformation_m,
+             "peak_pressure_pa": np.array([state.peak_pressure_pa for state in result.contact])}
     return CaseResult(summary=summary, table=table, seconds=time.perf_counter() - clock)
 
 

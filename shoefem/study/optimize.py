@@ -41,7 +41,9 @@ from shoefem.dynamics.excitation import ExcitationParams, build_rail_excitation
 from shoefem.fe.geometry import LiningParams, MeshSettings, RailParams
 from shoefem.curve.lining_curve import LiningCurve, RollerPair
 from shoefem.fe.materials import get_material
-from shoefem.study.optimize_fe import Curve, CurveCase, check_c10_scaling, compute_curves, with_c10
+from shoefem.fe.solver import LoadSteps
+from shoefem.study.cases import FECase, run_fe_case
+from shoefem.study.optimize_fe import Curve, check_c10_scaling, compute_curves, curve_from_table, with_c10
 from shoefem.dynamics.ride_run import RideSettings, run_ride
 from shoefem.study.runner import ClusterSettings
 from shoefem.validation import check_min_int, check_positive
@@ -224,13 +226,15 @@ class Problem:
 
 def curve_case(params: OptimizeParams, settings: OptimizeSettings, thickness_m: float, *,
                lining: LiningParams = LiningParams(), rail: RailParams = RailParams(),
-               mesh: MeshSettings | None = None, material=None) -> CurveCase:
-    """The FE curve of one thickness, to the compression limit (beyond it a design is infeasible)."""
+               mesh: MeshSettings | None = None, material=None) -> FECase:
+    """The FE curve of one thickness, displacement-controlled to the compression limit
+    (beyond it a design is infeasible)."""
     material = get_material(params.material) if material is None else material
-    return CurveCase(lining=replace(lining, thickness_m=thickness_m), rail=rail,
-                     mesh=MeshSettings.preset(settings.mesh_preset) if mesh is None else mesh,
-                     material=material, approach_m=params.compression_limit * thickness_m,
-                     steps=settings.fe_steps, rigid_rail=settings.rigid_rail)
+    load = LoadSteps(control="displacement", approach_m=params.compression_limit * thickness_m,
+                     steps=settings.fe_steps)
+    return FECase(lining=replace(lining, thickness_m=thickness_m), rail=rail,
+                  mesh=MeshSettings.preset(settings.mesh_preset) if mesh is None else mesh,
+                  material=material, load=load, rigid_rail=settings.rigid_rail)
 
 
 def build_problem(params: OptimizeParams = OptimizeParams(), settings: OptimizeSettings = OptimizeSettings(), *,
@@ -392,14 +396,12 @@ def solve_grid(problem: Problem, points: int) -> OptimizeResult:
 def verify_design(problem: Problem, design: DesignParams, *, lining: LiningParams = LiningParams(),
                   rail: RailParams = RailParams(), mesh: MeshSettings | None = None) -> Evaluation:
     """Re-evaluate ``design`` from a fresh FE solve at its own C10 (no store, no scaling)."""
-    from shoefem.study.optimize_fe import run_curve_case, curve_from_table
-
     material = get_material(problem.params.material)
     if design.c10_pa != material.c10_pa:
         material = with_c10(material, design.c10_pa)
     case = curve_case(problem.params, problem.settings, design.thickness_m, lining=lining, rail=rail,
                       mesh=mesh, material=material)
-    curve = curve_from_table(run_curve_case(case).table, design.c10_pa)
+    curve = curve_from_table(run_fe_case(case).table, design.c10_pa)
     return evaluate_curve(problem, design, curve)
 
 

@@ -15,26 +15,22 @@ relation is only approximate; :func:`check_c10_scaling` measures it and refuses 
 a tolerance. Another material model (Mooney-Rivlin, Yeoh) with only C10 changed does not
 scale at all and is refused.
 
-The curves are cases of the study runner (:func:`shoefem.study.runner.run_study`): stored under
-a key of their parameters, so a second optimisation (or an interrupted one) reuses them.
+The curves are FE study cases (:class:`shoefem.study.cases.FECase`, displacement-controlled
+to the compression limit, run by :func:`shoefem.study.cases.run_fe_case` through
+:func:`shoefem.study.runner.run_study`): stored under a key of their parameters, so a
+second optimisation (or an interrupted one) reuses them.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import time
-from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
 
-from shoefem.fe.contact import ContactParams
-from shoefem.fe.geometry import LiningParams, MeshSettings, RailParams
-from shoefem.fe.kernels import FORMULATIONS
-from shoefem.fe.materials import NeoHookean, Rubber, get_material
-from shoefem.fe.roller import LoadSteps, run_roller
-from shoefem.study.runner import CaseResult, ClusterSettings, run_study
-from shoefem.validation import check_min_int, check_positive
+from shoefem.fe.materials import NeoHookean, Rubber
+from shoefem.study.cases import FECase, run_fe_case
+from shoefem.study.runner import ClusterSettings, run_study
 
 #: default largest relative deviation from the exact C10 scaling allowed with a meshed rail
 SCALING_RTOL = 1.0e-3
@@ -42,53 +38,6 @@ SCALING_RTOL = 1.0e-3
 
 class ScalingError(ValueError):
     """The C10 scaling of the force-compression curve does not hold for this case."""
-
-
-@dataclass(frozen=True, kw_only=True)
-class CurveCase:
-    """One displacement-controlled FE curve of a lining (a study case).
-
-    Parameters
-    ----------
-    lining, rail, contact, mesh
-        As for :func:`shoefem.fe.roller.run_roller`.
-    material
-        The lining rubber (any model; the scaling needs Neo-Hookean).
-    approach_m
-        Largest approach (lining compression), m.
-    steps
-        Nominal load increments.
-    rigid_rail, formulation
-        As for :func:`shoefem.fe.roller.run_roller`.
-    """
-
-    lining: LiningParams = field(default_factory=LiningParams)
-    rail: RailParams = field(default_factory=RailParams)
-    contact: ContactParams = field(default_factory=ContactParams)
-    mesh: MeshSettings = field(default_factory=lambda: MeshSettings.preset("coarse"))
-    material: Rubber = field(default_factory=lambda: get_material("study-rubber"))
-    approach_m: float = 1.0e-3
-    steps: int = 8
-    rigid_rail: bool = True
-    formulation: str = "mixed"
-
-    def __post_init__(self):
-        check_positive("approach_m", self.approach_m)
-        check_min_int("steps", self.steps, 1)
-        if self.formulation not in FORMULATIONS:
-            raise ValueError(f"formulation must be one of {', '.join(FORMULATIONS)}, got {self.formulation!r}")
-
-
-def run_curve_case(case: CurveCase) -> CaseResult:
-    """The curve of ``case``: ``approach_m``, ``force_n``, ``peak_pressure_pa`` per state."""
-    clock = time.perf_counter()
-    result = run_roller(lining=case.lining, rail=case.rail, mesh=case.mesh, material=case.material,
-                        contact=case.contact, load=LoadSteps(approach_m=case.approach_m, steps=case.steps),
-                        rigid_rail=case.rigid_rail, formulation=case.formulation, progress=False)
-    pressure = np.array([state.peak_pressure_pa for state in result.contact])
-    table = {"approach_m": result.approach_m, "force_n": result.force_n, "peak_pressure_pa": pressure}
-    summary = {"final_force_n": float(result.force_n[-1]), "newton_iterations": int(result.iterations.sum())}
-    return CaseResult(summary=summary, table=table, seconds=time.perf_counter() - clock)
 
 
 class Curve(NamedTuple):
@@ -125,18 +74,20 @@ def with_c10(material: Rubber, c10_pa: float) -> Rubber:
 
 
 def curve_from_table(table, c10_pa: float) -> Curve:
-    return Curve(np.asarray(table["approach_m"], float), np.asarray(table["force_n"], float),
+    """The curve of a :func:`shoefem.study.cases.run_fe_case` table at the lining's ``c10_pa``."""
+    return Curve(np.asarray(table["deflection_m"], float), np.asarray(table["force_n"], float),
                  np.asarray(table["peak_pressure_pa"], float), float(c10_pa))
 
 
-def compute_curves(cases: list[CurveCase], *, store, cluster: ClusterSettings = ClusterSettings(),
+def compute_curves(cases: list[FECase], *, store, cluster: ClusterSettings = ClusterSettings(),
                    progress: bool | None = False) -> tuple[list[Curve], int]:
     """The curves of ``cases`` through the study runner; also how many were computed (not reused)."""
-    study = run_study(cases, run_curve_case, store=store, cluster=cluster, progress=progress)
+    study = run_study(cases, run_fe_case, store=store, cluster=cluster, progress=progress)
     if study.failed:
         first = study.failed[0]
         raise ValueError(f"FE curve of thickness {first.case.lining.thickness_m!r} m failed: {first.record.error}")
-    curves = [curve_from_table(outcome.record.table, outcome.case.material.c10_pa) for outcome in study.outcomes]
+    curves = [curve_from_table(outcome.record.table, outcome.case.lining_material.c10_pa)
+              for outcome in study.outcomes]
     return curves, study.computed
 
 
@@ -152,7 +103,7 @@ def scaling_deviation(a: Curve, b: Curve) -> float:
     return float(np.max(np.abs(b.force_n[loaded] / (s * fa[loaded]) - 1.0)))
 
 
-def check_c10_scaling(case: CurveCase, c10_range_pa: tuple[float, float], *, store,
+def check_c10_scaling(case: FECase, c10_range_pa: tuple[float, float], *, store,
                       rtol: float = SCALING_RTOL, cluster: ClusterSettings = ClusterSettings()) -> float:
     """Make sure the curve of ``case`` may be scaled across ``c10_range_pa``; return the deviation.
 
@@ -160,10 +111,11 @@ def check_c10_scaling(case: CurveCase, c10_range_pa: tuple[float, float], *, sto
     both ends of the range are solved and compared; above ``rtol`` a :class:`ScalingError`.
     Another model: a :class:`ScalingError` at once.
     """
-    with_c10(case.material, case.material.c10_pa)
+    material = case.lining_material
+    with_c10(material, material.c10_pa)
     if case.rigid_rail:
         return 0.0
-    ends = [dataclasses.replace(case, material=with_c10(case.material, c10)) for c10 in c10_range_pa]
+    ends = [dataclasses.replace(case, material=with_c10(material, c10)) for c10 in c10_range_pa]
     (low, high), _ = compute_curves(ends, store=store, cluster=cluster)
     deviation = scaling_deviation(low, high)
     if deviation > rtol:
