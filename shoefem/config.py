@@ -164,11 +164,12 @@ def params_to_dict(params: Any) -> dict[str, Any]:
 
 
 def field_comments(cls: type) -> dict[str, str]:
-    """The first sentence of each field's entry in the numpydoc ``Parameters`` section."""
+    """The first sentence of each field's entry in the numpydoc ``Parameters`` section, or
+    in a settings table (``name  default  meaning`` between ``===`` rules)."""
     doc = cls.__doc__ or ""
     match = re.search(r"^\s*Parameters\n\s*-+\n(.*?)(?:\n\s*\n\s*[A-Z][^\n]*\n\s*-+\n|\Z)", doc, re.S | re.M)
     if not match:
-        return {}
+        return _table_comments(doc)
     comments: dict[str, str] = {}
     names: list[str] = []
     lines = match.group(1).splitlines()
@@ -181,6 +182,23 @@ def field_comments(cls: type) -> dict[str, str]:
             continue
         # a shared entry ("c10_pa, c01_pa : float") is said once, above its first field
         comments[names[0]] = (comments.get(names[0], "") + " " + line.strip()).strip()
+    return {name: _first_sentence(text) for name, text in comments.items()}
+
+
+def _table_comments(doc: str) -> dict[str, str]:
+    lines = doc.splitlines()
+    header = next((i for i, line in enumerate(lines) if line.split()[:1] == ["name"] and "meaning" in line), None)
+    if header is None:
+        return {}
+    column, comments, name = lines[header].index("meaning"), {}, None
+    for line in lines[header + 2:]:
+        if set(line.strip()) <= {"=", " "}:
+            break
+        first = line[:column].split()
+        if first:
+            name = first[0]
+        if name:
+            comments[name] = (comments.get(name, "") + " " + line[column:].strip()).strip()
     return {name: _first_sentence(text) for name, text in comments.items()}
 
 

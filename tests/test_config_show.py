@@ -110,3 +110,17 @@ def test_cli_prints_the_toml_and_refuses_bad_input(capsys, tmp_path):
         main(["config", "--show", "fit-material"])
     assert stop.value.code == 2
     assert "invalid choice" in capsys.readouterr().err
+
+
+def test_each_field_carries_the_first_sentence_of_its_docstring():
+    lines = format_effective_config("solve").splitlines()
+    above = {line.split(" = ")[0]: lines[i - 1] for i, line in enumerate(lines) if " = " in line
+             and not line.startswith("#")}
+    assert above["thickness_m"] == "# Radial lining thickness, m"                     # numpydoc Parameters
+    assert above["max_iterations"] == "# Newton iterations before an increment is cut back"   # a settings table
+    assert above["c01_pa"] == "c10_pa = 0.0"            # a shared entry is said once, above its first field
+    for command in COMMANDS:
+        shown = format_effective_config(command)
+        fields = [line for line in shown.splitlines() if " = " in line and not line.startswith("#")]
+        comments = [line for line in shown.splitlines() if line.startswith("# ") and " = " not in line]
+        assert len(comments) >= len(fields) // 3, command          # most groups are documented

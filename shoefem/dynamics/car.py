@@ -38,7 +38,27 @@ N_DOF = 8
 class CarParams:
     """Physical parameters of the car-frame-shoe model; defaults = the reference elevator.
 
-    Heights in m are measured from the frame's centre of mass, upward.
+    Heights in m are measured from the frame's centre of mass, upward (docs/car.md).
+
+    Parameters
+    ----------
+    car_mass_kg, car_inertia_kg_m2, car_cg_height_m : float
+        The car (m1, J1) and the height h1 of its centre of mass.
+    frame_mass_kg, frame_inertia_kg_m2 : float
+        The frame (m2, J2).
+    shoe_mass_kg : float
+        Each of the four guide shoes (md).
+    upper_shoe_height_m, lower_shoe_height_m : float
+        Heights z_u, z_l of the upper and lower shoe pairs.
+    bottom_rubber_height_m, bottom_rubber_stiffness_n_per_m, bottom_rubber_damping_n_s_per_m : float
+        Bottom isolation rubber between car and frame: height z_b, k_b, c_b.
+    top_rubber_height_m, top_rubber_stiffness_n_per_m, top_rubber_damping_n_s_per_m : float
+        Top (side) isolation rubber: height z_s, k_s, c_s.
+    shoe_spring_stiffness_n_per_m, shoe_spring_damping_n_s_per_m : float
+        Guide-shoe spring between shoe and frame, k_g and c_g.
+    lining_stiffness_n_per_m, lining_damping_n_s_per_m : float
+        Linear lining between rail and shoe, k_l and c_l (a ride's nonlinear roller pair
+        replaces k_l).
     """
 
     SECTION: ClassVar[str] = "car"

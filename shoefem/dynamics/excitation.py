@@ -42,7 +42,29 @@ SIDES = ("both", "left", "right")
 
 @dataclass(frozen=True, kw_only=True)
 class ExcitationParams:
-    """What the rails look like to the shoes (all lengths in m)."""
+    """What the rails look like to the shoes (all lengths in m; the kinds: module docstring).
+
+    Parameters
+    ----------
+    kind : {"profile", "white-noise", "file", "sine", "bump", "impulse"}
+        The rails' shape.
+    seed : int
+        Seed of every random input.
+    roughness_std_m : float
+        Standard deviation of the random profile or white noise, m.
+    profile_spacing_m : float
+        Spacing of the random profile's spline samples along the rail, m.
+    joint_spacing_m, joint_step_m, joint_ramp_m : float
+        Rail joints of a ``profile``: spacing, step height (0: none) and ramp length, m.
+    profile_file : str
+        Measured profile of kind ``file`` (CSV height_m,left_m,right_m).
+    amplitude_m, wavelength_m : float
+        Amplitude of ``sine``, ``bump`` and ``impulse``, and the wavelength of ``sine``, m.
+    bump_position_m, bump_length_m : float
+        Rail height where the ``bump`` starts, and its length, m.
+    sides : {"both", "left", "right"}
+        The rails that carry ``sine``, ``bump`` and ``impulse``.
+    """
 
     SECTION: ClassVar[str] = "excitation"
 

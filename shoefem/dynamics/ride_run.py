@@ -27,7 +27,19 @@ from shoefem.validation import check_min_int, check_positive
 
 @dataclass(frozen=True, kw_only=True)
 class RideSettings:
-    """Run controls of one ride: speed (m/s), duration (s), time step (s), Newmark."""
+    """Run controls of one ride.
+
+    Parameters
+    ----------
+    speed_m_s : float
+        Travel speed, m/s.
+    duration_s : float
+        Simulated time, s.
+    time_step_s : float
+        Newmark time step, s.
+    gamma, beta : float
+        Newmark parameters (0.5, 0.25: average acceleration, unconditionally stable).
+    """
 
     SECTION: ClassVar[str] = "ride"
 

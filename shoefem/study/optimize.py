@@ -68,7 +68,19 @@ CONSTRAINT_REASONS = {
 
 @dataclass(frozen=True, kw_only=True)
 class DesignParams:
-    """One guide-shoe design (``[design]``; the reference elevator's by default)."""
+    """One guide-shoe design (``[design]``; the reference elevator's by default).
+
+    Parameters
+    ----------
+    thickness_m : float
+        Lining thickness, m.
+    c10_pa : float
+        C10 of the Neo-Hookean lining rubber, Pa.
+    preload_n : float
+        Roller preload, N.
+    shoe_spring_stiffness_n_per_m, shoe_spring_damping_n_s_per_m : float
+        Guide-shoe spring k_g (N/m) and damping c_g (N s/m).
+    """
 
     SECTION: ClassVar[str] = "design"
 
@@ -94,6 +106,33 @@ class OptimizeParams:
 
     ``<variable>_bounds = (low, high)`` frees a variable (empty: fixed at the reference);
     ``thickness_samples_m`` with more than one value frees the thickness (a discrete axis).
+
+    Parameters
+    ----------
+    material : str
+        Library rubber of the lining (Neo-Hookean, for the C10 scaling).
+    thickness_samples_m : tuple of float
+        Lining thicknesses with an FE curve, m.
+    c10_pa_bounds, preload_n_bounds : tuple of float
+        Bounds of C10 (Pa) and of the preload (N); empty: fixed.
+    shoe_spring_stiffness_n_per_m_bounds, shoe_spring_damping_n_s_per_m_bounds : tuple of float
+        Bounds of k_g (N/m) and c_g (N s/m); empty: fixed.
+    objective : {"a95", "pp_max"}
+        The Wd-weighted floor acceleration minimised, averaged over ``seeds``.
+    seeds : tuple of int
+        Excitation seeds (the same rails for every design).
+    speed_m_s : float
+        Design speed, m/s.
+    compression_limit : float
+        Largest lining compression, as a fraction of the thickness.
+    contact_pressure_limit_pa : float
+        Largest peak contact pressure, Pa.
+    guiding : {"displacement", "frequency"}
+        Guiding constraint: static lateral displacement, or lowest natural frequency.
+    lateral_force_n, lateral_displacement_limit_m : float
+        Lateral force at the car's centre of mass (N) and the displacement allowed under it (m).
+    lateral_frequency_min_hz : float
+        Lowest natural frequency allowed with ``guiding = "frequency"``, Hz.
     """
 
     SECTION: ClassVar[str] = "optimize"
@@ -142,7 +181,23 @@ class OptimizeParams:
 
 @dataclass(frozen=True, kw_only=True)
 class OptimizeSettings:
-    """Numerical controls (``[optimize_settings]``): the ride, the FE curves, the optimiser."""
+    """Numerical controls (``[optimize_settings]``): the ride, the FE curves, the optimiser.
+
+    Parameters
+    ----------
+    duration_s, time_step_s : float
+        Each ride's duration and Newmark time step, s.
+    mesh_preset : str
+        Mesh preset of the FE curves.
+    fe_steps : int
+        Nominal load steps of each FE curve.
+    rigid_rail : bool
+        FE curves against the rigid analytic rail (exact C10 scaling).
+    popsize, maxiter, seed, tol : int, int, int, float
+        Of ``scipy.optimize.differential_evolution``.
+    executor : {"dask", "serial"}
+        Where the FE curves run.
+    """
 
     SECTION: ClassVar[str] = "optimize_settings"
 
