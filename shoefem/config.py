@@ -49,9 +49,6 @@ def section_of(cls: type) -> str:
     return getattr(cls, "SECTION", cls.__name__.lower())
 
 
-_section = section_of
-
-
 def _convert(cls: type, name: str, text: Any) -> Any:
     hints = typing.get_type_hints(cls)
     kind = hints[name]
@@ -93,12 +90,12 @@ def parse_overrides(overrides: Iterable[str], classes: Sequence[type]) -> dict[t
         section, dot, field = key.rpartition(".")
         owners = [cls for cls in classes
                   if field in {f.name for f in dataclasses.fields(cls)}
-                  and (not dot or _section(cls) == section)]
+                  and (not dot or section_of(cls) == section)]
         if not owners:
             known = sorted(f.name for cls in classes for f in dataclasses.fields(cls))
             raise ConfigError(f"unknown parameter {key!r}; known: {', '.join(known)}")
         if len(owners) > 1:
-            names = ", ".join(f"{_section(cls)}.{field}" for cls in owners)
+            names = ", ".join(f"{section_of(cls)}.{field}" for cls in owners)
             raise ConfigError(f"parameter {field!r} is ambiguous; write one of {names}")
         by_class[owners[0]][field] = value.strip()
     return by_class
@@ -118,12 +115,12 @@ def build_params(cls: type[T], config: Mapping[str, Any] | None = None,
     ValueError
         Raised by the dataclass itself for an invalid value.
     """
-    table = dict((config or {}).get(_section(cls), {}))
+    table = dict((config or {}).get(section_of(cls), {}))
     table.update(overrides or {})
     names = {f.name for f in dataclasses.fields(cls) if f.init}
     unknown = sorted(set(table) - names)
     if unknown:
-        raise ConfigError(f"unknown parameter(s) {', '.join(unknown)} for [{_section(cls)}];"
+        raise ConfigError(f"unknown parameter(s) {', '.join(unknown)} for [{section_of(cls)}];"
                           f" known: {', '.join(sorted(names))}")
     values = {name: _convert(cls, name, value) for name, value in table.items()}
     if defaults is None:
@@ -152,7 +149,7 @@ def build_groups(groups: Sequence[Any], config: Mapping[str, Any] | None = None,
     by_class = parse_overrides(overrides, classes)
     built = []
     for item, cls in zip(groups, classes):
-        table = {**(flags or {}).get(_section(cls), {}), **by_class[cls]}
+        table = {**(flags or {}).get(section_of(cls), {}), **by_class[cls]}
         built.append(build_params(cls, config, table, defaults=None if isinstance(item, type) else item))
     return built
 
@@ -234,7 +231,7 @@ def format_toml(groups: Sequence[Any], *, header: Sequence[str] = (), comments: 
     for params in groups:
         cls = type(params)
         notes = field_comments(cls) if comments else {}
-        lines.append(f"[{_section(cls)}]" + (f"  # {cls.__name__}" if comments else ""))
+        lines.append(f"[{section_of(cls)}]" + (f"  # {cls.__name__}" if comments else ""))
         init = {f.name for f in dataclasses.fields(cls) if f.init}
         for key, value in params_to_dict(params).items():
             if key not in init:

@@ -124,3 +124,27 @@ def test_each_field_carries_the_first_sentence_of_its_docstring():
         fields = [line for line in shown.splitlines() if " = " in line and not line.startswith("#")]
         comments = [line for line in shown.splitlines() if line.startswith("# ") and " = " not in line]
         assert len(comments) >= len(fields) // 3, command          # most groups are documented
+
+
+def test_every_parameter_class_names_its_table():
+    """Each ``*Params`` / ``*Settings`` dataclass (and the two other config groups, ``LoadSteps``
+    and solve's ``CaseOptions``) declares ``SECTION: ClassVar[str]``, and no two share a table."""
+    import ast
+    from pathlib import Path
+
+    import shoefem
+
+    sections = {}
+    for path in sorted(Path(shoefem.__file__).parent.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if not (isinstance(node, ast.ClassDef)
+                    and (node.name.endswith(("Params", "Settings")) or node.name in ("LoadSteps", "CaseOptions"))
+                    and any("dataclass" in ast.unparse(d) for d in node.decorator_list)):
+                continue
+            declared = [item for item in node.body if isinstance(item, ast.AnnAssign)
+                        and ast.unparse(item.target) == "SECTION"]
+            assert declared and ast.unparse(declared[0].annotation) == "ClassVar[str]", f"{path.name}: {node.name}"
+            section = declared[0].value.value
+            assert section not in sections, f"[{section}] is both {sections[section]} and {node.name}"
+            sections[section] = node.name
+    assert len(sections) >= 19          # 17 *Params/*Settings, LoadSteps, CaseOptions
