@@ -8,7 +8,16 @@ both; docs/index.md, "Package layout", says what each folder may import.
 
 The names in ``__all__`` are the public API. They are imported on first use (a module
 ``__getattr__``), so ``import shoefem`` loads no NumPy, SciPy or gmsh and
-``shoefem --help`` stays fast.
+``shoefem --help`` stays fast:
+
+- FE half: :func:`run_roller` (a lining design pushed by its rail) and its parameter
+  groups ``LiningParams``, ``RailParams``, ``MeshSettings``, ``MaterialParams`` (or
+  :func:`get_material`), ``ContactParams``, ``LoadSteps``, ``SolverSettings``;
+- the curve: ``LiningCurve``, ``RollerPair``, :func:`load_lining_curve`, :func:`load_lookup`;
+- dynamics half: ``CarParams``, :func:`build_car_matrices`, :func:`compute_modes`,
+  ``ExcitationParams``, ``ControlParams``, ``RideSettings``, :func:`run_ride`;
+- studies: :func:`run_study` over ``FECase`` / :func:`run_fe_case` or ``RideCase`` /
+  :func:`run_ride_case`; :func:`run_optimize`; :func:`run_reproduction`.
 
 Examples
 --------

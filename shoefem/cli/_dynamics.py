@@ -82,6 +82,14 @@ def check_grid(args, cars, excitation, settings, lining) -> None:
                       warn=lambda line: print(line, file=sys.stderr))
 
 
+def parse_values(text: str) -> list[float]:
+    """The numbers of a comma- (or space-) separated flag value ("" gives none)."""
+    try:
+        return [float(part) for part in text.replace(",", " ").split()]
+    except ValueError:
+        raise ValueError(f"expected a comma-separated list of numbers, got {text!r}") from None
+
+
 def progress_bar(total: int, unit: str):
     """A tqdm bar on a terminal (None elsewhere) and its update callback."""
     if not sys.stderr.isatty():

@@ -2,19 +2,12 @@
 
 from __future__ import annotations
 
-from shoefem.cli._dynamics import add_dynamics_arguments, dynamics_from_args, dynamics_groups, progress_bar
+from shoefem.cli._dynamics import add_dynamics_arguments, dynamics_from_args, dynamics_groups, parse_values, progress_bar
 from shoefem.dynamics.control_study import DEFAULT_GAINS, GAIN_UNITS
 
 NAME = "control-study"
 HELP = ("sweep the skyhook and LQR gains of the active roller guides on one shared excitation; write "
         "control_study.csv/.json/.png, control_rides.png and report.html")
-
-
-def _values(text: str) -> list[float]:
-    try:
-        return [float(part) for part in text.replace(",", " ").split()]
-    except ValueError:
-        raise ValueError(f"expected a comma-separated list of numbers, got {text!r}") from None
 
 
 def add_arguments(parser) -> None:
@@ -33,7 +26,7 @@ def run(args) -> int:
     from shoefem.dynamics.control_study import export_control_study, run_control_study
 
     car, excitation, settings, lining, control = dynamics_from_args(args, parameter_groups())
-    gains = {name: _values(getattr(args, f"{name}_gains")) for name in DEFAULT_GAINS}
+    gains = {name: parse_values(getattr(args, f"{name}_gains")) for name in DEFAULT_GAINS}
     gains = {name: values for name, values in gains.items() if values}
     bar, update = progress_bar(sum(map(len, gains.values())) + 1, "ride")
     try:

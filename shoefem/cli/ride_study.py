@@ -2,18 +2,12 @@
 
 from __future__ import annotations
 
-from shoefem.cli._dynamics import add_dynamics_arguments, check_grid, dynamics_from_args, dynamics_groups, progress_bar
+from shoefem.cli._dynamics import (add_dynamics_arguments, check_grid, dynamics_from_args, dynamics_groups, parse_values,
+                                   progress_bar)
 from shoefem.dynamics.ride_study import DEFAULT_DAMPING_N_S_PER_M, DEFAULT_STIFFNESS_N_PER_M
 
 NAME = "ride-study"
 HELP = "sweep the guide-shoe spring stiffness k_g and damping c_g on one shared excitation"
-
-
-def _values(text: str) -> list[float]:
-    try:
-        return [float(part) for part in text.replace(",", " ").split()]
-    except ValueError:
-        raise ValueError(f"expected a comma-separated list of numbers, got {text!r}") from None
 
 
 def add_arguments(parser) -> None:
@@ -34,7 +28,7 @@ def run(args) -> int:
     from shoefem.dynamics.ride_study import build_study_cases, export_ride_study, metric_table, run_ride_study
 
     car, excitation, settings, lining = dynamics_from_args(args, parameter_groups())
-    stiffness, damping = _values(args.stiffness_n_per_m), _values(args.damping_n_s_per_m)
+    stiffness, damping = parse_values(args.stiffness_n_per_m), parse_values(args.damping_n_s_per_m)
     check_grid(args, [swept for _, _, swept in build_study_cases(car, stiffness, damping)], excitation, settings,
                lining)
     bar, update = progress_bar(len(stiffness) + len(damping), "case")
