@@ -43,7 +43,8 @@ from shoefem.reproduce.checks import (check_friction, check_incline_axis, check_
                                       check_ride_sweeps, check_thickness, curve_at_force)
 from shoefem.dynamics.ride_run import RideSettings
 from shoefem.fe.solver import SolverSettings
-from shoefem.dynamics.ride_study import DAMPING_FIELD, DEFAULT_DAMPING_N_S_PER_M, DEFAULT_STIFFNESS_N_PER_M, STIFFNESS_FIELD
+from shoefem.dynamics.ride_study import (DAMPING_FIELD, DEFAULT_DAMPING_N_S_PER_M, DEFAULT_STIFFNESS_N_PER_M, STIFFNESS_FIELD,
+                                         build_study_cases)
 from shoefem.study.runner import ClusterSettings, StudyResult, run_study
 from shoefem.study.cases import (FECase, RideCase, build_fe_study, ride_lining,
                                  run_fe_case, run_ride_case)
@@ -91,15 +92,9 @@ def ride_cases(plan: ReproducePlan, curve) -> list[RideCase]:
     """The k_g and c_g sweeps over the seeds, with the FE lining (or linear, if None)."""
     lining = {} if curve is None else {"lining_deflection_m": tuple(map(float, curve["deflection_m"])),
                                        "lining_force_n": tuple(map(float, curve["force_n"]))}
-    cases = []
-    for seed in range(plan.seeds):
-        excitation = ExcitationParams(kind=plan.excitation_kind, seed=seed)
-        for field, values in ((STIFFNESS_FIELD, DEFAULT_STIFFNESS_N_PER_M), (DAMPING_FIELD, DEFAULT_DAMPING_N_S_PER_M)):
-            for value in values:
-                car = dataclasses.replace(CarParams(), **{field: value})
-                cases.append(RideCase(car=car, excitation=excitation, settings=plan.ride,
-                                      keep_history=seed == 0, **lining))
-    return cases
+    cars = [car for _, _, car in build_study_cases(CarParams(), DEFAULT_STIFFNESS_N_PER_M, DEFAULT_DAMPING_N_S_PER_M)]
+    return [RideCase(car=car, excitation=ExcitationParams(kind=plan.excitation_kind, seed=seed), settings=plan.ride,
+                     keep_history=seed == 0, **lining) for seed in range(plan.seeds) for car in cars]
 
 
 def check_ride_cases(cases: list[RideCase]) -> None:
