@@ -104,6 +104,11 @@ def test_every_subcommand_has_a_run_example():
     assert not missing, f"README.md has no run example of: {', '.join(missing)}"
 
 
+def test_readme_stays_short():
+    """A README for users (issue 13): measurement history lives in benchmarks/RESULTS.md."""
+    assert len(README.read_text().splitlines()) <= 200
+
+
 def test_block_reader_on_a_small_text():
     text = ("x\n<!-- readme-test: skip: slow -->\n```bash\nshoefem a \\\n  --b 1   # note\n```\n"
             "```python\nprint(1)\n```\n```\nplain\n```\n")
