@@ -12,8 +12,6 @@ from __future__ import annotations
 import argparse
 import importlib
 
-from shoefem.cli._common import add_config_arguments
-
 NAME = "config"
 HELP = ("print the full TOML config a command reads: every table and field with its default, or with "
         "--config and --set applied")
@@ -33,7 +31,9 @@ _USAGE = {"verify": "verify block"}     # the command line that reads the file
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--show", required=True, choices=COMMANDS, metavar="COMMAND",
                         help=f"the command whose configuration to print: {', '.join(COMMANDS)}")
-    add_config_arguments(parser)
+    parser.add_argument("--config", metavar="FILE.toml", help="a config file of COMMAND, applied to the defaults")
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="FIELD=VALUE",
+                        help="an override as COMMAND takes it (FIELD or SECTION.FIELD), applied last; repeatable")
 
 
 def groups_of(command: str) -> list:
