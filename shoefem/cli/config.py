@@ -21,8 +21,8 @@ COMMANDS = ("control-study", "mesh", "modes", "optimize", "ride", "ride-study", 
             "verify")
 
 _NOTES = {
-    "mesh": "[mesh] starts from the coarse preset here; --resolution picks another one",
-    "solve": "[mesh] starts from the coarse preset here; --resolution picks another one",
+    "mesh": "[mesh] is the coarse preset in full, so it fixes the mesh: drop the table to let --resolution choose",
+    "solve": "[mesh] is the coarse preset in full, so it fixes the mesh: drop the table to let --resolution choose",
     "study": "the base case; the axes come from --study FILE ([study]) and the axis flags",
 }
 _USAGE = {"verify": "verify block"}     # the command line that reads the file
