@@ -5,23 +5,27 @@ Everything is built in a hidden temporary folder next to ``--out`` and renamed t
 the end, so a failed solve (bad input, non-convergence, an unreachable force) leaves no
 folder that looks like a finished result. ``case.toml`` holds every parameter group in
 full; ``shoefem solve --config DIR/case.toml --out OTHER`` repeats the run.
+
+The solve is a study case: the parameters become a :class:`shoefem.study.cases.FECase`
+(with the full ``[mesh]`` table) run by :func:`shoefem.study.cases.solve_fe_case`, the
+function behind every case of ``shoefem study``.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import ClassVar
 
-from shoefem.cli._common import add_config_arguments, add_output_arguments, check_new_output
+from shoefem.cli._common import add_config_arguments, add_output_arguments, check_new_output, params_from_args
+from shoefem.fe.kernels import FORMULATIONS
+from shoefem.fe.mesh_density import RESOLUTIONS
+from shoefem.fe.rail_surface import RAIL_SHAPES
 
 NAME = "solve"
 HELP = "push the rail into the lining in load steps: force-deformation curve, stiffness, fields"
-
-FORMULATIONS = ("mixed", "full")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -61,29 +65,31 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--material", metavar="NAME|FILE.toml",
                         help="library rubber (shoefem materials) or a [material] TOML file; own constants: "
                              "--set model=yeoh --set c10_pa=... (c01_pa, c20_pa, c30_pa, d1_per_pa) or --set shore_a=S")
-    parser.add_argument("--rail-shape", choices=("flat", "inclined", "concave"), help="rail face ([rail] shape)")
+    parser.add_argument("--rail-shape", choices=RAIL_SHAPES, help="rail face ([rail] shape)")
     parser.add_argument("--friction", type=float, metavar="MU", help="Coulomb friction coefficient")
     parser.add_argument("--rigid-rail", action="store_true", help="rigid analytic rail instead of meshed steel")
     target = parser.add_mutually_exclusive_group()
     target.add_argument("--force-n", type=float, metavar="F", help="force control to F newtons")
     target.add_argument("--approach-m", type=float, metavar="D", help="displacement control to D metres")
     parser.add_argument("--steps", type=int, metavar="N", help="nominal number of load steps ([load] steps)")
-    parser.add_argument("--resolution", default="coarse", choices=("coarse", "medium", "fine", "study"),
+    parser.add_argument("--resolution", default="coarse", choices=RESOLUTIONS,
                         help="mesh preset, refined by [mesh] in --config and by --set (default coarse)")
     parser.add_argument("--warp", type=float, default=1.0, metavar="X",
                         help="displacement scale of deformed.png (default 1, true scale)")
     add_output_arguments(parser)
 
 
-def _classes():
+def parameter_groups(resolution: str = "coarse") -> list:
+    """The parameter groups of this command at their defaults (``shoefem config --show solve``);
+    ``[mesh]`` starts from the preset ``resolution``."""
     from shoefem.fe.contact import ContactParams
     from shoefem.fe.geometry import LiningParams, MeshSettings, RailParams
     from shoefem.fe.material_library import MaterialParams
     from shoefem.fe.roller import LoadSteps
     from shoefem.fe.solver import SolverSettings
 
-    return [LiningParams, RailParams, MeshSettings, ContactParams, LoadSteps, SolverSettings, CaseOptions,
-            MaterialParams]
+    return [LiningParams, RailParams, MeshSettings.preset(resolution), ContactParams, LoadSteps, SolverSettings,
+            CaseOptions, MaterialParams]
 
 
 def lining_material(params):
@@ -107,60 +113,37 @@ def _flag_overrides(args) -> dict[str, dict]:
 
 
 def _params(args) -> dict[str, object]:
-    from shoefem.config import build_params, load_toml, params_to_dict, parse_overrides
-    from shoefem.fe.geometry import MeshSettings
+    """The parameter groups by section, from the defaults, --config, the flags and --set."""
+    from shoefem.config import section_of
 
-    classes = _classes()
-    config = load_toml(args.config)
-    overrides = parse_overrides(args.overrides, classes)
-    preset = params_to_dict(MeshSettings.preset(args.resolution))
-    config = {**config, MeshSettings.SECTION: {**preset, **config.get(MeshSettings.SECTION, {})}}
-    flags = _flag_overrides(args)
-    out = {}
-    for cls in classes:
-        section = getattr(cls, "SECTION", cls.__name__.lower())  # as shoefem.config does
-        out[section] = build_params(cls, config, {**flags.get(section, {}), **overrides[cls]})
-    return out
-
-
-def _toml_value(value) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, (int, float)):
-        return repr(value)
-    if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_toml_value(item) for item in value) + "]"
-    return json.dumps(str(value))
+    groups = params_from_args(args, parameter_groups(args.resolution), _flag_overrides(args))
+    return {section_of(type(params)): params for params in groups}
 
 
 def format_case_toml(params: dict[str, object]) -> str:
-    """Every parameter group as a TOML table (loadable by ``--config``)."""
-    from shoefem.config import params_to_dict
+    """Every parameter group as a TOML table (loadable by ``--config``); no comments, so that
+    the lookup key (the SHA-256 of this text) depends on the values only."""
+    from shoefem.config import format_toml
 
-    lines = ["# shoefem solve: the full parameters of this case (SI units)", ""]
-    for section, value in params.items():
-        lines.append(f"[{section}]")
-        lines += [f"{key} = {_toml_value(item)}" for key, item in params_to_dict(value).items()]
-        lines.append("")
-    return "\n".join(lines)
+    return format_toml(list(params.values()), header=["shoefem solve: the full parameters of this case (SI units)"])
+
+
+def fe_case(params):
+    """The study case type (:class:`shoefem.study.cases.FECase`) of a solve's parameters."""
+    from shoefem.fe.geometry import check_rail_fits
+    from shoefem.study.cases import FECase
+
+    check_rail_fits(params["rail"], params["lining"])
+    return FECase(lining=params["lining"], rail=params["rail"], contact=params["contact"], load=params["load"],
+                  settings=params["solver"], material=lining_material(params), mesh=params["mesh"],
+                  rigid_rail=params["case"].rigid_rail, formulation=params["case"].formulation)
 
 
 def _solve(params):
-    from shoefem.fe.geometry import build_lining_mesh, build_rail_mesh, check_rail_fits
-    from shoefem.fe.roller import build_roller_model, solve_roller
-
-
-    case, lining, rail, mesh = params["case"], params["lining"], params["rail"], params["mesh"]
-    check_rail_fits(rail, lining)
-    lining_mesh = build_lining_mesh(lining, mesh)
-    rail_mesh = None if case.rigid_rail else build_rail_mesh(rail, lining, mesh)
-    model = build_roller_model(lining_mesh, rail_mesh, lining=lining, rail=rail,
-                               material=lining_material(params), contact=params["contact"],
-                               formulation=case.formulation)
-    import sys
+    from shoefem.study.cases import solve_fe_case
 
     progress = None if sys.stderr.isatty() else "lines"   # a bar on a terminal, else a line per step
-    return model, solve_roller(model, params["load"], params["solver"], progress=progress)
+    return solve_fe_case(fe_case(params), progress=progress)
 
 
 def _write_results(folder: Path, params, model, result, warp: float) -> None:

@@ -8,6 +8,8 @@ import sys
 from pathlib import Path
 
 from shoefem.cli._common import add_config_arguments, add_output_arguments, check_resumable_output
+from shoefem.fe.mesh_density import RESOLUTIONS
+from shoefem.fe.rail_surface import RAIL_SHAPES
 
 NAME = "study"
 HELP = "FE lining study over materials, thicknesses, friction, rail shapes, loads, meshes (Dask, resumable)"
@@ -43,9 +45,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "one rubber's constants: --set model=... --set c10_pa=... or --set shore_a=S")
     parser.add_argument("--thickness-m", nargs="+", type=float, metavar="T", help="lining thicknesses, m")
     parser.add_argument("--friction", nargs="+", type=float, metavar="MU", help="friction coefficients")
-    parser.add_argument("--rail-shape", nargs="+", choices=("flat", "inclined", "concave"), help="rail shapes")
+    parser.add_argument("--rail-shape", nargs="+", choices=RAIL_SHAPES, help="rail shapes")
     parser.add_argument("--force-n", nargs="+", type=float, metavar="F", help="target contact forces, N")
-    parser.add_argument("--mesh", nargs="+", metavar="PRESET", help="mesh presets (coarse, medium, fine, study)")
+    parser.add_argument("--mesh", nargs="+", choices=RESOLUTIONS, metavar="PRESET",
+                        help=f"mesh presets ({', '.join(RESOLUTIONS)})")
     parser.add_argument("--sweeps", action="store_true",
                         help="vary one axis at a time about the base case of --config/--set (default: the full grid)")
     parser.add_argument("--rigid-rail", action="store_true", help="rigid analytic rail instead of meshed steel")
@@ -54,12 +57,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_output_arguments(parser, resume=True)
 
 
-def run(args: argparse.Namespace) -> int:
-    from shoefem.config import build_params, load_toml, parse_overrides
-    from shoefem.fe.contact import ContactParams
-    from shoefem.fe.geometry import LiningParams, RailParams
+def parameter_groups() -> list:
+    """The base case's parameter groups at their defaults (``shoefem config --show study``):
+    those of :class:`shoefem.study.cases.FECase` and ``[material]``."""
     from shoefem.fe.material_library import MaterialParams
-    from shoefem.fe.roller import LoadSteps
+    from shoefem.study.cases import FECase
+
+    base = FECase()
+    return [base.lining, base.rail, base.contact, base.load, base.settings, MaterialParams]
+
+
+def run(args: argparse.Namespace) -> int:
+    from shoefem.config import build_groups, load_toml
     from shoefem.study.runner import run_study
     from shoefem.study.cases import FECase, build_fe_study, read_study_table, run_fe_case
     from shoefem.study.output import write_study
@@ -69,20 +78,13 @@ def run(args: argparse.Namespace) -> int:
     study_file = load_toml(args.study)
     axes, fields, sweeps = read_study_table(study_file)
     merged = {**{k: v for k, v in study_file.items() if k != "study"}, **config}
-    classes = [LiningParams, RailParams, ContactParams, LoadSteps]
-    overrides = parse_overrides(args.overrides, [*classes, MaterialParams])
-    base = FECase()
-    params = {cls: build_params(cls, merged, overrides[cls]) if (cls.SECTION in merged or overrides[cls])
-              else None for cls in classes}
-    names = {LiningParams: "lining", RailParams: "rail", ContactParams: "contact", LoadSteps: "load"}
-    base = dataclasses.replace(base, **{names[c]: p for c, p in params.items() if p is not None}, **fields)
-    material = build_params(MaterialParams, merged, overrides[MaterialParams])
+    flags = {"load": {"steps": args.steps}} if args.steps else None
+    lining, rail, contact, load, settings, material = build_groups(parameter_groups(), merged, args.overrides, flags)
+    base = FECase(lining=lining, rail=rail, contact=contact, load=load, settings=settings, **fields)
     if material.given:                          # [material] table or --set c10_pa=...: the base rubber
         base = dataclasses.replace(base, material=material.build())
     if args.rigid_rail:
         base = dataclasses.replace(base, rigid_rail=True)
-    if args.steps:
-        base = dataclasses.replace(base, load=dataclasses.replace(base.load, steps=args.steps))
     flags = {"material": args.material, "thickness_m": args.thickness_m, "friction": args.friction,
              "rail_shape": args.rail_shape, "force_n": args.force_n, "mesh": args.mesh}
     axes.update({name: values for name, values in flags.items() if values})

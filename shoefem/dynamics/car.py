@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import ClassVar, NamedTuple
 
 import numpy as np
 import scipy.linalg
@@ -38,10 +38,30 @@ N_DOF = 8
 class CarParams:
     """Physical parameters of the car-frame-shoe model; defaults = the reference elevator.
 
-    Heights in m are measured from the frame's centre of mass, upward.
+    Heights in m are measured from the frame's centre of mass, upward (docs/car.md).
+
+    Parameters
+    ----------
+    car_mass_kg, car_inertia_kg_m2, car_cg_height_m : float
+        The car (m1, J1) and the height h1 of its centre of mass.
+    frame_mass_kg, frame_inertia_kg_m2 : float
+        The frame (m2, J2).
+    shoe_mass_kg : float
+        Each of the four guide shoes (md).
+    upper_shoe_height_m, lower_shoe_height_m : float
+        Heights z_u, z_l of the upper and lower shoe pairs.
+    bottom_rubber_height_m, bottom_rubber_stiffness_n_per_m, bottom_rubber_damping_n_s_per_m : float
+        Bottom isolation rubber between car and frame: height z_b, k_b, c_b.
+    top_rubber_height_m, top_rubber_stiffness_n_per_m, top_rubber_damping_n_s_per_m : float
+        Top (side) isolation rubber: height z_s, k_s, c_s.
+    shoe_spring_stiffness_n_per_m, shoe_spring_damping_n_s_per_m : float
+        Guide-shoe spring between shoe and frame, k_g and c_g.
+    lining_stiffness_n_per_m, lining_damping_n_s_per_m : float
+        Linear lining between rail and shoe, k_l and c_l (a ride's nonlinear roller pair
+        replaces k_l).
     """
 
-    SECTION = "car"
+    SECTION: ClassVar[str] = "car"
 
     car_mass_kg: float = 1800.0
     car_inertia_kg_m2: float = 1500.0
@@ -136,6 +156,14 @@ def build_car_matrices(params: CarParams, *, linear_lining: bool = True,
         roller pair, whose force the integrator adds itself.
     lining_damping
         Include the lining damping c_l (N s/m) in C and Bc.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from shoefem import CarParams, build_car_matrices
+    >>> car = build_car_matrices(CarParams())
+    >>> car.M.shape, car.Bk.shape, bool(np.allclose(car.K, car.K.T))    # 8 DOFs, 4 rail inputs
+    ((8, 8), (8, 4), True)
     """
     M = np.diag([params.car_mass_kg, params.car_inertia_kg_m2, params.frame_mass_kg,
                  params.frame_inertia_kg_m2] + [params.shoe_mass_kg] * 4)
@@ -162,7 +190,15 @@ class Modes(NamedTuple):
 
 
 def compute_modes(params: CarParams) -> Modes:
-    """Natural frequencies and mode shapes from the eigenproblem K phi = w^2 M phi."""
+    """Natural frequencies and mode shapes from the eigenproblem K phi = w^2 M phi.
+
+    Examples
+    --------
+    >>> from shoefem import CarParams, compute_modes
+    >>> modes = compute_modes(CarParams(shoe_spring_stiffness_n_per_m=6.0e4))
+    >>> [round(float(f), 1) for f in modes.frequencies_hz]     # Hz
+    [1.1, 1.9, 4.6, 9.7, 22.5, 22.5, 22.6, 22.6]
+    """
     mats = build_car_matrices(params)
     omega2, shapes = scipy.linalg.eigh(mats.K, mats.M)
     return Modes(np.sqrt(np.clip(omega2, 0.0, None)) / (2.0 * np.pi), shapes)

@@ -34,7 +34,7 @@ from pathlib import Path
 
 from shoefem.dynamics.car import CarParams, compute_natural_frequencies
 from shoefem.dynamics.excitation import ExcitationParams
-from shoefem.fe.geometry import INCLINE_AXES
+from shoefem.fe.rail_surface import INCLINE_AXES, RAIL_SHAPES
 from shoefem.curve.lining_curve import RollerPair
 from shoefem.study.lookup import export_lookup
 from shoefem.report import Conclusion, Figure, Paragraph, Section, Table, write_report
@@ -43,7 +43,8 @@ from shoefem.reproduce.checks import (check_friction, check_incline_axis, check_
                                       check_ride_sweeps, check_thickness, curve_at_force)
 from shoefem.dynamics.ride_run import RideSettings
 from shoefem.fe.solver import SolverSettings
-from shoefem.dynamics.ride_study import DAMPING_FIELD, DEFAULT_DAMPING_N_S_PER_M, DEFAULT_STIFFNESS_N_PER_M, STIFFNESS_FIELD
+from shoefem.dynamics.ride_study import (DAMPING_FIELD, DEFAULT_DAMPING_N_S_PER_M, DEFAULT_STIFFNESS_N_PER_M, STIFFNESS_FIELD,
+                                         build_study_cases)
 from shoefem.study.runner import ClusterSettings, StudyResult, run_study
 from shoefem.study.cases import (FECase, RideCase, build_fe_study, ride_lining,
                                  run_fe_case, run_ride_case)
@@ -70,7 +71,7 @@ class ReproducePlan:
         base = FECase(load=load, settings=settings, rigid_rail=quick, mesh_preset="coarse")
         # frictional cases are the slowest (unsymmetric solves): listed first, they start first
         axes = {"friction": [0.0, 0.6] if quick else [0.0, 0.2, 0.4, 0.6],
-                "rail_shape": ["flat", "inclined", "concave"],
+                "rail_shape": list(RAIL_SHAPES),
                 "thickness_m": [0.008, 0.010, 0.012] if quick else [0.006, 0.008, 0.010, 0.012],
                 "material": ["neoprene", "natural-rubber", "nitrile", "polyurethane"]}
         return cls(base=base, axes=axes, seeds=4 if quick else 8, ride=RideSettings(duration_s=10.0))
@@ -91,15 +92,9 @@ def ride_cases(plan: ReproducePlan, curve) -> list[RideCase]:
     """The k_g and c_g sweeps over the seeds, with the FE lining (or linear, if None)."""
     lining = {} if curve is None else {"lining_deflection_m": tuple(map(float, curve["deflection_m"])),
                                        "lining_force_n": tuple(map(float, curve["force_n"]))}
-    cases = []
-    for seed in range(plan.seeds):
-        excitation = ExcitationParams(kind=plan.excitation_kind, seed=seed)
-        for field, values in ((STIFFNESS_FIELD, DEFAULT_STIFFNESS_N_PER_M), (DAMPING_FIELD, DEFAULT_DAMPING_N_S_PER_M)):
-            for value in values:
-                car = dataclasses.replace(CarParams(), **{field: value})
-                cases.append(RideCase(car=car, excitation=excitation, settings=plan.ride,
-                                      keep_history=seed == 0, **lining))
-    return cases
+    cars = [car for _, _, car in build_study_cases(CarParams(), DEFAULT_STIFFNESS_N_PER_M, DEFAULT_DAMPING_N_S_PER_M)]
+    return [RideCase(car=car, excitation=ExcitationParams(kind=plan.excitation_kind, seed=seed), settings=plan.ride,
+                     keep_history=seed == 0, **lining) for seed in range(plan.seeds) for car in cars]
 
 
 def check_ride_cases(cases: list[RideCase]) -> None:
@@ -196,7 +191,8 @@ def _parameter_tables(plan: ReproducePlan, cluster: ClusterSettings, version: st
         else:
             yield prefix, value
 
-    fe = [[k, str(v)] for k, v in flat("", case_params(plan.base)) if k != "type"]
+    # a None field (FECase.mesh: the preset mesh_preset is used) says nothing
+    fe = [[k, str(v)] for k, v in flat("", case_params(plan.base)) if k != "type" and v is not None]
     sweeps = [[name, ", ".join(map(str, values))] for name, values in plan.axes.items()]
     car = [[k, v] for k, v in dataclasses.asdict(CarParams()).items()]
     ride = [[k, str(v)] for k, v in {**dataclasses.asdict(plan.ride), "excitation": plan.excitation_kind,

@@ -41,7 +41,9 @@ from shoefem.dynamics.excitation import ExcitationParams, build_rail_excitation
 from shoefem.fe.geometry import LiningParams, MeshSettings, RailParams
 from shoefem.curve.lining_curve import LiningCurve, RollerPair
 from shoefem.fe.materials import get_material
-from shoefem.study.optimize_fe import Curve, CurveCase, check_c10_scaling, compute_curves, with_c10
+from shoefem.fe.solver import LoadSteps
+from shoefem.study.cases import FECase, run_fe_case
+from shoefem.study.optimize_fe import Curve, check_c10_scaling, compute_curves, curve_from_table, with_c10
 from shoefem.dynamics.ride_run import RideSettings, run_ride
 from shoefem.study.runner import ClusterSettings
 from shoefem.validation import check_min_int, check_positive
@@ -66,7 +68,19 @@ CONSTRAINT_REASONS = {
 
 @dataclass(frozen=True, kw_only=True)
 class DesignParams:
-    """One guide-shoe design (``[design]``; the reference elevator's by default)."""
+    """One guide-shoe design (``[design]``; the reference elevator's by default).
+
+    Parameters
+    ----------
+    thickness_m : float
+        Lining thickness, m.
+    c10_pa : float
+        C10 of the Neo-Hookean lining rubber, Pa.
+    preload_n : float
+        Roller preload, N.
+    shoe_spring_stiffness_n_per_m, shoe_spring_damping_n_s_per_m : float
+        Guide-shoe spring k_g (N/m) and damping c_g (N s/m).
+    """
 
     SECTION: ClassVar[str] = "design"
 
@@ -92,6 +106,33 @@ class OptimizeParams:
 
     ``<variable>_bounds = (low, high)`` frees a variable (empty: fixed at the reference);
     ``thickness_samples_m`` with more than one value frees the thickness (a discrete axis).
+
+    Parameters
+    ----------
+    material : str
+        Library rubber of the lining (Neo-Hookean, for the C10 scaling).
+    thickness_samples_m : tuple of float
+        Lining thicknesses with an FE curve, m.
+    c10_pa_bounds, preload_n_bounds : tuple of float
+        Bounds of C10 (Pa) and of the preload (N); empty: fixed.
+    shoe_spring_stiffness_n_per_m_bounds, shoe_spring_damping_n_s_per_m_bounds : tuple of float
+        Bounds of k_g (N/m) and c_g (N s/m); empty: fixed.
+    objective : {"a95", "pp_max"}
+        The Wd-weighted floor acceleration minimised, averaged over ``seeds``.
+    seeds : tuple of int
+        Excitation seeds (the same rails for every design).
+    speed_m_s : float
+        Design speed, m/s.
+    compression_limit : float
+        Largest lining compression, as a fraction of the thickness.
+    contact_pressure_limit_pa : float
+        Largest peak contact pressure, Pa.
+    guiding : {"displacement", "frequency"}
+        Guiding constraint: static lateral displacement, or lowest natural frequency.
+    lateral_force_n, lateral_displacement_limit_m : float
+        Lateral force at the car's centre of mass (N) and the displacement allowed under it (m).
+    lateral_frequency_min_hz : float
+        Lowest natural frequency allowed with ``guiding = "frequency"``, Hz.
     """
 
     SECTION: ClassVar[str] = "optimize"
@@ -140,7 +181,23 @@ class OptimizeParams:
 
 @dataclass(frozen=True, kw_only=True)
 class OptimizeSettings:
-    """Numerical controls (``[optimize_settings]``): the ride, the FE curves, the optimiser."""
+    """Numerical controls (``[optimize_settings]``): the ride, the FE curves, the optimiser.
+
+    Parameters
+    ----------
+    duration_s, time_step_s : float
+        Each ride's duration and Newmark time step, s.
+    mesh_preset : str
+        Mesh preset of the FE curves.
+    fe_steps : int
+        Nominal load steps of each FE curve.
+    rigid_rail : bool
+        FE curves against the rigid analytic rail (exact C10 scaling).
+    popsize, maxiter, seed, tol : int, int, int, float
+        Of ``scipy.optimize.differential_evolution``.
+    executor : {"dask", "serial"}
+        Where the FE curves run.
+    """
 
     SECTION: ClassVar[str] = "optimize_settings"
 
@@ -224,13 +281,15 @@ class Problem:
 
 def curve_case(params: OptimizeParams, settings: OptimizeSettings, thickness_m: float, *,
                lining: LiningParams = LiningParams(), rail: RailParams = RailParams(),
-               mesh: MeshSettings | None = None, material=None) -> CurveCase:
-    """The FE curve of one thickness, to the compression limit (beyond it a design is infeasible)."""
+               mesh: MeshSettings | None = None, material=None) -> FECase:
+    """The FE curve of one thickness, displacement-controlled to the compression limit
+    (beyond it a design is infeasible)."""
     material = get_material(params.material) if material is None else material
-    return CurveCase(lining=replace(lining, thickness_m=thickness_m), rail=rail,
-                     mesh=MeshSettings.preset(settings.mesh_preset) if mesh is None else mesh,
-                     material=material, approach_m=params.compression_limit * thickness_m,
-                     steps=settings.fe_steps, rigid_rail=settings.rigid_rail)
+    load = LoadSteps(control="displacement", approach_m=params.compression_limit * thickness_m,
+                     steps=settings.fe_steps)
+    return FECase(lining=replace(lining, thickness_m=thickness_m), rail=rail,
+                  mesh=MeshSettings.preset(settings.mesh_preset) if mesh is None else mesh,
+                  material=material, load=load, rigid_rail=settings.rigid_rail)
 
 
 def build_problem(params: OptimizeParams = OptimizeParams(), settings: OptimizeSettings = OptimizeSettings(), *,
@@ -392,27 +451,39 @@ def solve_grid(problem: Problem, points: int) -> OptimizeResult:
 def verify_design(problem: Problem, design: DesignParams, *, lining: LiningParams = LiningParams(),
                   rail: RailParams = RailParams(), mesh: MeshSettings | None = None) -> Evaluation:
     """Re-evaluate ``design`` from a fresh FE solve at its own C10 (no store, no scaling)."""
-    from shoefem.study.optimize_fe import run_curve_case, curve_from_table
-
     material = get_material(problem.params.material)
     if design.c10_pa != material.c10_pa:
         material = with_c10(material, design.c10_pa)
     case = curve_case(problem.params, problem.settings, design.thickness_m, lining=lining, rail=rail,
                       mesh=mesh, material=material)
-    curve = curve_from_table(run_curve_case(case).table, design.c10_pa)
+    curve = curve_from_table(run_fe_case(case).table, design.c10_pa)
     return evaluate_curve(problem, design, curve)
 
 
-def optimize(params: OptimizeParams = OptimizeParams(), settings: OptimizeSettings = OptimizeSettings(), *,
-             store, reference: DesignParams = DesignParams(), car: CarParams = CarParams(),
-             excitation: ExcitationParams = ExcitationParams(), mesh: MeshSettings | None = None,
-             lining: LiningParams = LiningParams(), rail: RailParams = RailParams()) -> OptimizeResult:
-    """Build the problem (FE curves from ``store`` or computed) and optimise; see the module docstring."""
+def run_optimize(params: OptimizeParams = OptimizeParams(), settings: OptimizeSettings = OptimizeSettings(), *,
+                 store, reference: DesignParams = DesignParams(), car: CarParams = CarParams(),
+                 excitation: ExcitationParams = ExcitationParams(), mesh: MeshSettings | None = None,
+                 lining: LiningParams = LiningParams(), rail: RailParams = RailParams()) -> OptimizeResult:
+    """Build the problem (FE curves from ``store`` or computed) and optimise; see the module docstring.
+
+    Examples
+    --------
+    One sampled thickness, a small population (about a minute on two cores, so skipped
+    as a doctest; ``shoefem optimize`` in README.md runs the same in a slow test):
+
+    >>> import tempfile
+    >>> from shoefem import OptimizeParams, OptimizeSettings, run_optimize
+    >>> params = OptimizeParams(thickness_samples_m=(0.010,), seeds=(0,))
+    >>> settings = OptimizeSettings(popsize=3, maxiter=3, executor="serial")
+    >>> result = run_optimize(params, settings, store=tempfile.mkdtemp())  # doctest: +SKIP
+    >>> result.optimum.objective_m_s2 <= result.reference.objective_m_s2  # doctest: +SKIP
+    True
+    """
     problem = build_problem(params, settings, reference=reference, car=car, excitation=excitation, store=store,
                             lining=lining, rail=rail, mesh=mesh)
     return solve_optimum(problem)
 
 
 __all__ = ["CONSTRAINT_REASONS", "DesignParams", "Evaluation", "OptimizeParams", "OptimizeResult",
-           "OptimizeSettings", "Problem", "build_problem", "evaluate_design", "optimize", "solve_grid",
+           "OptimizeSettings", "Problem", "build_problem", "evaluate_design", "run_optimize", "solve_grid",
            "solve_optimum", "verify_design"]
