@@ -36,7 +36,6 @@ raises an error.
 
 from __future__ import annotations
 
-import contextlib
 from dataclasses import dataclass
 from operator import mul
 from typing import Callable, ClassVar, NamedTuple
@@ -45,18 +44,10 @@ import numpy as np
 import scipy.linalg
 import scipy.signal
 
+from shoefem.threads import one_blas_thread as _one_blas_thread
 from shoefem.validation import check_min_int, check_nonnegative, check_positive
 
-try:  # small matrix products run far faster on one BLAS thread than on several
-    from threadpoolctl import threadpool_limits
-except ImportError:  # pragma: no cover - optional
-    threadpool_limits = None
-
 _CHUNK = 1 << 12
-
-
-def _one_blas_thread():
-    return threadpool_limits(1, user_api="blas") if threadpool_limits else contextlib.nullcontext()
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -37,43 +37,15 @@ Element matrices are scattered into a block (3x3) sparsity pattern computed once
 
 from __future__ import annotations
 
-import os
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
 
+from shoefem.threads import kernel_threads, thread_pool  # noqa: F401  (kernel_threads re-exported)
+
 FORMULATIONS = ("mixed", "full")
 _CHUNK = 1024   # elements per batch: 1024 beat 4096 by 10-20% (cache), 32x32x16 block
-
-
-def kernel_threads() -> int:
-    """Threads of the element kernels: ``SHOEFEM_THREADS``, else ``OMP_NUM_THREADS`` (Dask
-    workers set it to 1, so parallel cases do not oversubscribe the cores), else the
-    usable cores.
-
-    NumPy's batched matmul and einsum release the GIL, so chunks of elements run in
-    parallel threads: the 32 x 32 x 16 block's tangent took 0.41 s on one thread and
-    0.20 s on two (2-core machine, idle).
-    """
-    for name in ("SHOEFEM_THREADS", "OMP_NUM_THREADS"):
-        value = os.environ.get(name)
-        if value is not None:
-            if not value.strip().isdigit() or int(value) < 1:
-                raise ValueError(f"{name} must be a whole number >= 1, got {value!r}")
-            return int(value)
-    return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
-
-
-_POOL: dict[int, ThreadPoolExecutor] = {}
-
-
-def thread_pool(threads: int) -> ThreadPoolExecutor:
-    """The process's shared pool of ``threads`` worker threads (kernels, sparse products)."""
-    if threads not in _POOL:
-        _POOL[threads] = ThreadPoolExecutor(threads, thread_name_prefix="shoefem-kernel")
-    return _POOL[threads]
 
 
 def _map_chunks(function, chunks):

@@ -26,7 +26,6 @@ for an unsymmetric tangent PARDISO's LU up to ``AUTO_KRYLOV_DOFS`` and amg-gmres
 
 from __future__ import annotations
 
-import contextlib
 import glob
 import os
 import site
@@ -39,6 +38,8 @@ import logging
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+
+from shoefem.threads import serial_openblas  # noqa: F401  (re-exported: the FE solve's BLAS policy)
 
 LINEAR_SOLVERS = ("auto", "pardiso", "pardiso-pcg", "scipy", "amg-cg", "amg-gmres")
 LOG = logging.getLogger(__name__)
@@ -60,24 +61,6 @@ class LinearSolver(Protocol):
         the relative residual ``rtol`` (direct solvers ignore it). The same matrix object
         passed again is taken as unchanged (a direct solver reuses its factor): pass a new
         object for new values, never a matrix modified in place."""
-
-
-@contextlib.contextmanager
-def serial_openblas():
-    """Context (or decorator) that runs OpenBLAS, NumPy's and SciPy's BLAS, on one thread.
-
-    Between its calls OpenBLAS's threads spin on the cores that MKL PARDISO's OpenMP
-    threads and the element-kernel threads need. On the 32 x 32 x 16 block (2-core machine)
-    a PARDISO substitution inside CG took 0.118 s on average with OpenBLAS on two threads
-    and 0.078 s on one; the run took 23.0 s against 20.0 s. MKL keeps its threads.
-    """
-    try:
-        from threadpoolctl import ThreadpoolController
-    except ImportError:
-        yield
-        return
-    with ThreadpoolController().select(internal_api="openblas").limit(limits=1):
-        yield
 
 
 def _locate_mkl() -> None:
@@ -498,7 +481,7 @@ class AmgCgSolver:
             # solve, one sweep each side 17.9 s (12-54), three 15.8 s, two symmetric 21.1 s
             presmoother=("block_gauss_seidel", {"sweep": "forward", "iterations": 2}),
             postsmoother=("block_gauss_seidel", {"sweep": "backward", "iterations": 2}))
-        from shoefem.fe.kernels import kernel_threads
+        from shoefem.threads import kernel_threads
 
         fine, threads = self._hierarchy.levels[0], kernel_threads()
         try:   # the fine level, where nearly all the work is: threaded Chebyshev
@@ -551,7 +534,7 @@ class AmgCgSolver:
         def count(_):
             counter[0] += 1
 
-        from shoefem.fe.kernels import kernel_threads
+        from shoefem.threads import kernel_threads
 
         preconditioner = self._hierarchy.aspreconditioner(cycle="V")
         product = _RowBlocks(matrix, kernel_threads())

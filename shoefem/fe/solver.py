@@ -53,7 +53,8 @@ from typing import Callable, ClassVar
 import numpy as np
 
 from shoefem.fe.kernels import InvertedElementError
-from shoefem.fe.linsolve import LinearSolveError, make_linear_solver, serial_openblas
+from shoefem.fe.linsolve import LinearSolveError, make_linear_solver
+from shoefem.threads import serial_openblas
 from shoefem.fe.newton import (Diverged, ForceConstraint, IterationLog, SolverSettings, make_context, predict,
                             solve_equilibrium)
 from shoefem.fe.system import MechanicalSystem, ResidualTerm  # noqa: F401  (ResidualTerm re-exported)
