@@ -32,6 +32,12 @@ not). See docs/fe.md (load stepping and Newton).
   (a node that was open when the step was computed penetrates after it), and a fitted
   step shrank to 1e-3 and stalled the roller where halving and the next iteration's new
   active set converged.
+- Force control (``ForceConstraint``): the load factor becomes an unknown and the
+  controlled force F(u, lam) = w . r_term(u, lam) an equation of the same Newton system
+  (bordered: K du + b dlam = -R, g . du + c dlam = F_target - F, solved with K's factor
+  twice; b = dR/dlam with the prescribed DOFs following lam and the terms' own
+  ``load_rate``). Its first step from equilibrium, the tangent predictor of the force
+  increment, is taken without the Armijo test (docs/fe.md).
 - Hooks: after convergence every term's ``augment(u, lam)`` (if it has one) may change
   the term (augmented-Lagrangian multipliers) and ask for another solve.
 
@@ -73,7 +79,8 @@ class SolverSettings:
                                        at convergence
     line_search_halvings      5        step-length reductions tried per Newton iteration
     armijo_c                  1e-4     sufficient-decrease constant of the line search
-    linear_solver             "auto"   auto, pardiso, pardiso-pcg, scipy or amg-cg
+    linear_solver             "auto"   auto, pardiso, pardiso-pcg, scipy, amg-cg or
+                                       amg-gmres
     krylov_rtol               1e-8     tightest relative tolerance of Krylov solves; each
                                        Newton iteration asks only for what it can use
                                        (see ``forcing``), at most 1e-2
@@ -282,7 +289,7 @@ def _border(ctx: _Context, u, lam, K_full, parts, K, constraint, eta) -> _Border
     b = system.load_rate(u, lam, K_full, parts)
     b[fixed] = 0.0
     index = system.terms.index(constraint.term)
-    r_term, J_term = parts[index]
+    J_term = parts[index][1]
     dF = J_term.T @ constraint.weights
     rate = constraint.term.load_rate(u, lam, J_term) if hasattr(constraint.term, "load_rate") else 0.0
     c = float(constraint.weights @ rate + dF[fixed] @ p[fixed])
