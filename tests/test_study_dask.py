@@ -206,3 +206,29 @@ def test_study_file_sets_axes_base_and_sweeps(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text("[study]\ncolour = ['red']\n")
     assert main(["study", "--serial", "--study", str(bad), "--out", str(out)]) == 2
+
+
+def test_cases_are_submitted_longest_first_and_outcomes_keep_their_order(tmp_path):
+    """With a cost estimate the study starts the long cases first (no long case left to run
+    alone at the end); the outcomes still follow the order of the cases."""
+    import dataclasses
+
+    from shoefem.dynamics.ride_run import RideSettings
+    from shoefem.study.cases import RideCase, run_ride_case
+    from shoefem.study.runner import ClusterSettings, run_study
+
+    base = RideCase(settings=RideSettings(duration_s=0.5), keep_history=False)
+    stiffness = (6.0e4, 1.2e5, 9.0e4)
+    cases = [dataclasses.replace(base, car=dataclasses.replace(base.car, shoe_spring_stiffness_n_per_m=k))
+             for k in stiffness]
+    started = []
+
+    def run_case(case):      # the serial executor runs the cases in their submission order
+        started.append(case.car.shoe_spring_stiffness_n_per_m)
+        return run_ride_case(case)
+
+    study = run_study(cases, run_case, store=tmp_path, cluster=ClusterSettings(executor="serial"),
+                      progress=False, cost=lambda case: case.car.shoe_spring_stiffness_n_per_m)
+    assert started == sorted(stiffness, reverse=True)
+    assert [o.case.car.shoe_spring_stiffness_n_per_m for o in study.outcomes] == list(stiffness)
+    assert all(o.ok for o in study.outcomes)

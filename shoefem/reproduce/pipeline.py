@@ -77,6 +77,14 @@ class ReproducePlan:
         return cls(base=base, axes=axes, seeds=4 if quick else 8, ride=RideSettings(duration_s=10.0))
 
 
+def fe_case_cost(case: FECase) -> float:
+    """Rough relative run time of an FE case, to start the long ones first: friction
+    multiplies the Newton iterations (coarse roller to 100 N on the steel rail: 129 / 200 /
+    169 at mu 0.2 / 0.4 / 0.6 against 61, benchmarks/RESULTS.md), a tilted or curved rail
+    adds a little (--quick: 41-52 against 47)."""
+    return (1.0 + 2.5 * min(case.contact.friction_coefficient, 0.6)) * (1.0 if case.rail.shape == "flat" else 1.1)
+
+
 def add_along_incline(cases: list[FECase], paths: dict) -> tuple[list[FECase], dict]:
     """The sweeps' inclined-rail case once more with the rail inclined along its length
     (``incline_axis`` ``along``), and the axis ``incline_axis`` among the paths: Figure 12
@@ -222,7 +230,8 @@ def run_reproduction(out_dir: str | Path, *, quick: bool = False, cluster: Clust
     out.mkdir(parents=True, exist_ok=True)
     cases, paths = build_fe_study(plan.base, plan.axes, sweeps=True)
     cases, paths = add_along_incline(cases, paths)
-    fe = run_study(cases, run_fe_case, store=out / "store", cluster=cluster, force=force, progress=progress)
+    fe = run_study(cases, run_fe_case, store=out / "store", cluster=cluster, force=force, progress=progress,
+                   cost=fe_case_cost)
     write_study(fe, out / "fe", paths)
     entries, version = lookup_entries(out / "fe")
     if entries:

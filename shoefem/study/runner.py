@@ -281,7 +281,8 @@ class ProgressLines:
 
 def run_study(cases: Sequence[Any], run_case: Callable[[Any], CaseResult], *,
               store: ResultStore | str, cluster: ClusterSettings = ClusterSettings(),
-              force: bool = False, progress: bool | None = None) -> StudyResult:
+              force: bool = False, progress: bool | None = None,
+              cost: Callable[[Any], float] | None = None) -> StudyResult:
     """Run (or reuse) every case; see the module docstring.
 
     Parameters
@@ -298,6 +299,10 @@ def run_study(cases: Sequence[Any], run_case: Callable[[Any], CaseResult], *,
         Progress bar over the cases: None = a bar where stderr is a terminal, else
         one line per finished case on stdout (:class:`ProgressLines`); True/False =
         the bar or nothing.
+    cost
+        An estimate of a case's run time (any unit): the cases are submitted longest
+        first, so that no long case starts last while the other workers idle (the
+        outcomes keep the order of ``cases``).
 
     Examples
     --------
@@ -331,6 +336,8 @@ def run_study(cases: Sequence[Any], run_case: Callable[[Any], CaseResult], *,
             records[key] = store.load(key)
             reused.add(key)
     pending = [(key, case) for key, case in dict(zip(keys, cases)).items() if key not in records]
+    if cost is not None:
+        pending.sort(key=lambda item: -float(cost(item[1])))      # stable: ties keep their order
 
     def finish(key, outcome):
         records[key] = _save(store, key, params[key], outcome)
