@@ -46,7 +46,7 @@ def _run(rail, force_n, mu, law, ratio, path, queue):
     contact = ContactParams(friction_coefficient=mu, friction_law=law,
                             elastic_slip_ratio=ratio or ContactParams().elastic_slip_ratio)
     geometry = {"mesh": MeshSettings.preset("coarse")}
-    if rail.endswith("sector"):     # the small sector of tests/test_contact_roller.py
+    if rail.endswith("sector"):     # the small sector of tests/sector.py
         geometry = {"lining": LiningParams(sector_deg=24.0), "rail": RailParams(length_m=0.024),
                     "mesh": MeshSettings(
                         lining_width_elements=4, lining_radial_elements=3,

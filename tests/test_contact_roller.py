@@ -10,14 +10,8 @@ from shoefem.fe.geometry import (LiningParams, MeshSettings, RailParams, build_l
 from shoefem.fe.materials import get_material
 from shoefem.fe.roller import LoadSteps, build_roller_model, run_roller, solve_roller
 from shoefem.fe.solver import SolveError, SolverSettings
+from sector import LINING, RAIL, SMALL  # tests/sector.py
 
-LINING = LiningParams(sector_deg=24.0)
-RAIL = RailParams(length_m=0.024)
-SMALL = MeshSettings(lining_width_elements=4, lining_radial_elements=3,
-                     lining_contact_element_m=0.5e-3, lining_fine_zone_m=2e-3,
-                     lining_max_element_m=3e-3, lining_growth_ratio=1.5, rail_width_elements=4,
-                     rail_side_elements=1, rail_depth_elements=1, rail_contact_element_m=1e-3,
-                     rail_fine_zone_m=2e-3, rail_max_element_m=6e-3, rail_growth_ratio=1.6)
 RUBBER = get_material("study-rubber")
 
 

@@ -6,20 +6,12 @@ import dataclasses
 import numpy as np
 import pytest
 
-from shoefem.fe.geometry import LiningParams, MeshSettings, RailParams
 from shoefem.fe.material_library import get_material
 from shoefem.fe.solver import LoadSteps
 from shoefem.study.cases import FECase, run_fe_case
 from shoefem.study.optimize_fe import ScalingError, check_c10_scaling, curve_from_table, with_c10
+from sector import LINING, RAIL, SMALL  # tests/sector.py: the small sector of the fast roller tests
 
-# the small sector and mesh of tests/test_contact_roller.py
-LINING = LiningParams(sector_deg=24.0)
-RAIL = RailParams(length_m=0.024)
-SMALL = MeshSettings(lining_width_elements=4, lining_radial_elements=3,
-                     lining_contact_element_m=0.5e-3, lining_fine_zone_m=2e-3,
-                     lining_max_element_m=3e-3, lining_growth_ratio=1.5, rail_width_elements=4,
-                     rail_side_elements=1, rail_depth_elements=1, rail_contact_element_m=1e-3,
-                     rail_fine_zone_m=2e-3, rail_max_element_m=6e-3, rail_growth_ratio=1.6)
 CASE = FECase(lining=LINING, rail=RAIL, mesh=SMALL, material=get_material("study-rubber"),
               load=LoadSteps(approach_m=0.6e-3, steps=4), rigid_rail=True)
 
