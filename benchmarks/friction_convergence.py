@@ -62,7 +62,7 @@ def _run(rail, force_n, mu, law, ratio, path, queue):
         result = run_roller(rigid_rail=rail.startswith("rigid"), contact=contact, progress=False,
                             settings=SolverSettings(), **geometry,
                             load=LoadSteps(control="force", force_n=force_n, approach_m=4e-3, steps=steps,
-                                           easy_iterations=1000 if path == "grow" else 5))
+                                           easy_iterations=1000 if path == "grow" else LoadSteps().easy_iterations))
         error = None
     except SolveError as failure:
         result, error = failure.result, str(failure)

@@ -74,6 +74,8 @@ from shoefem.fe.contact_law import FRICTION_LAWS, OPEN, SLIP, STICK, Friction, L
 from shoefem.fe.contact_master import MasterKinematics, MeshedMaster, RigidMaster
 from shoefem.validation import check_min_int, check_nonnegative, check_positive, check_range
 
+_MAX_SETTLES = 3     # rounds of cycle breaking per Newton solve
+
 __all__ = ["ContactParams", "ContactResult", "ContactSlaves", "SurfaceContact", "build_slaves",
            "penalty_n_per_m3", "FRICTION_LAWS", "OPEN", "STICK", "SLIP"]
 
@@ -246,6 +248,10 @@ class SurfaceContact:
         self._start_gap_m = kin.projection.gap_m.copy()
         self._touching = np.ones(len(slaves.nodes), dtype=bool)
         self._updates = 0
+        # cycle breaking within one Newton solve (after_iteration / settle)
+        self._held = np.zeros(len(slaves.nodes), dtype=np.int8)
+        self._seen: list[np.ndarray] = []
+        self._settles = 0
         self.committed_result: ContactResult | None = None
 
     @property
@@ -289,10 +295,65 @@ class SurfaceContact:
                             * np.einsum("ni,nj->nij", y - start, kin.projection.normal), 0.0)
         return anchor, d_anchor
 
-    def _law(self, kin: MasterKinematics, anchors=None) -> LawState:
+    def _law(self, kin: MasterKinematics, anchors=None, held=True) -> LawState:
         anchor, d_anchor = self._anchors(kin) if anchors is None else anchors
         return contact_law(kin.projection, kin.y_m, anchor, d_anchor, self.slaves.area_m2,
-                           self.eps_n, self._multiplier, kin.inside, self.friction)
+                           self.eps_n, self._multiplier, kin.inside, self.friction,
+                           self._held if held and self._held.any() else None)
+
+    def begin_iterations(self) -> None:
+        """Start of a Newton solve: no node is held, no state seen."""
+        self._held[:] = 0
+        self._seen = []
+        self._settles = 0
+
+    def after_iteration(self, u: np.ndarray, load_factor: float) -> bool:
+        """Cycle breaking, called by the Newton engine after every iteration. A pressed
+        node is held -- its residual and tangent follow one branch of the law whatever
+        its slip -- until :meth:`settle`:
+
+        - sticking, if its slip turned by more than 90 degrees since the last iterate: the
+          slip branch is stiff only across the slip direction (``mu N / |g_T|``), so a
+          Newton step can carry a sliding node through its stick disk and reverse its
+          friction force, and the next step carries it back;
+        - in its present state, if that went stick -> slip -> stick or slip -> stick ->
+          slip over the last three iterates: at the kink ``|g_T| = s_c`` the linearisations
+          of the two branches overshoot each other.
+
+        Returns True when it held a node (the residual changed); nothing is held after
+        ``_MAX_SETTLES`` releases in one solve (docs/contact.md)."""
+        if self.friction.mu == 0.0 or self._settles >= _MAX_SETTLES:
+            return False
+        law = self._law(self._kinematics(u, load_factor), held=False)
+        self._seen = (self._seen + [(law.state, law.slip_m)])[-3:]
+        if len(self._seen) < 2:
+            return False
+        (last, last_slip), (now, slip) = self._seen[-2:]
+        pressed = (now != OPEN) & (last != OPEN) & (self._held == 0)
+        turned = pressed & (np.einsum("ni,ni->n", slip, last_slip) < 0.0)
+        flipping = np.zeros_like(turned)
+        if len(self._seen) == 3:
+            flipping = pressed & ~turned & (now == self._seen[0][0]) & (now != last)
+        if not (turned | flipping).any():
+            return False
+        self._held[turned] = STICK
+        self._held[flipping] = now[flipping]
+        return True
+
+    def settle(self, u: np.ndarray, load_factor: float) -> bool:
+        """Release every held node (the engine calls this once Newton is close to
+        convergence, and at convergence). Returns True (solve on) when a held node's own
+        state at ``u`` is not the one it was held in, so that ``u`` is no equilibrium of
+        the law; after ``_MAX_SETTLES`` releases in one solve nothing is held any more."""
+        held = self._held != 0
+        if not held.any():
+            return False
+        state = self._law(self._kinematics(u, load_factor), held=False).state
+        wrong = held & (state != self._held)
+        self._held[:] = 0
+        self._seen = []
+        self._settles += 1
+        return bool(wrong.any())
 
     @property
     def symmetric(self) -> bool:

@@ -18,6 +18,10 @@ from shoefem.fe.rail_surface import SurfaceProjection
 OPEN, STICK, SLIP = 0, 1, 2
 FRICTION_LAWS = ("elastic-slip", "penalty")
 _EYE = np.eye(3)
+#: a slip within this fraction of the cone counts as sliding: a node that slid in the
+#: last step is committed on its cone, and the slip branch's tangent (not the stick
+#: branch's: both give the same force there) predicts continued sliding
+_ON_CONE = 1e-12
 
 
 class Friction(NamedTuple):
@@ -61,9 +65,12 @@ def slip_of(proj: SurfaceProjection, y, anchor, d_anchor):
     return v - vn[:, None] * n, d_slip
 
 
-def friction_law(slip, d_slip, f_normal, d_normal, active, fr: Friction):
+def friction_law(slip, d_slip, f_normal, d_normal, active, fr: Friction, held=None):
     """Tangential force (n, 3), its derivative (n, 3, 3), sticking/sliding masks and
-    the slip at the cone (n,)."""
+    the slip at the cone (n,). ``held`` (n,) int8 (or None): STICK or SLIP where a node
+    is held in that state whatever its slip (the Newton engine's cycle breaking,
+    ``SurfaceContact.after_iteration``), 0 elsewhere; a node held sliding with almost no
+    slip (below 1% of the cone), whose direction is undefined, follows its slip."""
     if fr.elastic:
         spring = fr.mu * f_normal / fr.gamma_m
         d_spring = (fr.mu / fr.gamma_m)[:, None] * d_normal
@@ -72,7 +79,11 @@ def friction_law(slip, d_slip, f_normal, d_normal, active, fr: Friction):
         spring, d_spring = fr.spring, np.zeros_like(d_normal)
         cone = np.where(active, fr.mu * f_normal / fr.spring, 0.0)
     length = np.linalg.norm(slip, axis=1)
-    sliding = active & (length > cone)
+    sliding = length > cone * (1.0 - _ON_CONE)
+    if held is not None:
+        sliding = np.where(held == STICK, False, np.where((held == SLIP) & (length > 0.01 * cone),
+                                                          True, sliding))
+    sliding = active & sliding
     sticking = active & ~sliding
     t = -slip / np.where(sliding, length, 1.0)[:, None]
     d_stick = -spring[:, None, None] * d_slip - _outer(slip, d_spring)
@@ -86,8 +97,9 @@ def friction_law(slip, d_slip, f_normal, d_normal, active, fr: Friction):
 
 
 def contact_law(proj: SurfaceProjection, y, anchor, d_anchor, area, eps_n, multiplier,
-                inside, fr: Friction) -> LawState:
-    """Penalty normal law with Coulomb friction at the relative positions ``y``."""
+                inside, fr: Friction, held=None) -> LawState:
+    """Penalty normal law with Coulomb friction at the relative positions ``y`` (``held``:
+    see :func:`friction_law`)."""
     pressure, f_normal, d_normal = normal_law(proj, area, eps_n, multiplier, inside)
     active = pressure > 0.0
     n = proj.normal
@@ -98,7 +110,7 @@ def contact_law(proj: SurfaceProjection, y, anchor, d_anchor, area, eps_n, multi
     if fr.mu > 0.0:
         slip, d_slip = slip_of(proj, y, anchor, d_anchor)
         tangential, d_tangential, sticking, _, cone = friction_law(slip, d_slip, f_normal,
-                                                                   d_normal, active, fr)
+                                                                   d_normal, active, fr, held)
         stiffness = stiffness + d_tangential
         state = np.where(sticking, STICK, state).astype(np.int8)
     return LawState(f_normal[:, None] * n + tangential, stiffness, pressure, tangential, state,

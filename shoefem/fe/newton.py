@@ -38,6 +38,16 @@ not). See docs/fe.md (load stepping and Newton).
   twice; b = dR/dlam with the prescribed DOFs following lam and the terms' own
   ``load_rate``). Its first step from equilibrium, the tangent predictor of the force
   increment, is taken without the Armijo test (docs/fe.md).
+- Cycle breaking: a term with ``after_iteration(u, lam)`` (contact with friction) is
+  asked after every iteration whether it holds some of its discrete state fixed (a
+  sliding node whose friction reversed, or whose stick/slip state went back and forth,
+  is held sticking or in its state: docs/contact.md); it then returns True and the
+  residual is evaluated again. Once the relative residual is below ``RELEASE_RTOL`` (or
+  converged), its ``settle(u, lam)`` releases what it held and returns True when a held
+  state was not the law's own there; the iterations then go on with the law itself, so
+  a converged state is always an equilibrium of the unmodified law. ``begin_iterations()``
+  starts each solve afresh. It takes the plateaus of |R| ~ 0.03-0.3 N out of the
+  frictional load steps of the roller (benchmarks/RESULTS.md).
 - Hooks: after convergence every term's ``augment(u, lam)`` (if it has one) may change
   the term (augmented-Lagrangian multipliers) and ask for another solve.
 
@@ -62,6 +72,8 @@ from shoefem.validation import check_min_int, check_range
 LOG = logging.getLogger(__name__)
 
 PREDICTORS = ("auto", "extrapolate", "tangent", "none")
+#: relative residual at which the terms' held states are released (cycle breaking)
+RELEASE_RTOL = 1e-2
 
 __all__ = ["SolverSettings", "IterationLog", "IterationRecord", "Diverged", "ForceConstraint", "solve_equilibrium"]
 
@@ -152,6 +164,8 @@ class IterationLog:
         self.linear_s = 0.0
         self.tangents = 0
         self.insufficient = 0       # line searches that found no sufficient decrease
+        self.held = 0               # iterations after which a term held a cycling state
+        self.released = 0           # releases after which a held state was not the law's own
 
     def add(self, *fields) -> None:
         self.records.append(IterationRecord(*fields))
@@ -306,6 +320,9 @@ def _newton(ctx: _Context, u, lam, *, tangent_start=False, start_residual=None, 
     memory = {} if memory is None else memory
     substitutes = getattr(linear, "keeps_factor", False)
     free, fixed = ~system.fixed, system.fixed
+    cycling = [term for term in system.terms if hasattr(term, "after_iteration")]
+    for term in cycling:
+        term.begin_iterations()
     if tangent_start and constraint is None:
         u, R = _tangent_start(ctx, u, lam)
     else:
@@ -325,6 +342,13 @@ def _newton(ctx: _Context, u, lam, *, tangent_start=False, start_residual=None, 
                   "" if constraint is None else f", force error {force - constraint.target_n:.3e} N")
         if not np.isfinite(norm):
             raise Diverged("non-finite residual")
+        if residual_norm <= max(target, RELEASE_RTOL * scale) and any([term.settle(u, lam) for term in cycling]):
+            # a held state was wrong there: go on with the law itself
+            R = _residual(ctx, u, lam, constraint)
+            ctx.log.released += 1
+            R_vector, scale, force = R
+            residual_norm, norm = _norm(R_vector[free]), np.sqrt(_merit(R, free, constraint))
+            target = settings.residual_rtol * scale
         if residual_norm <= target and (constraint is None
                                         or abs(force - constraint.target_n) <= constraint.tolerance_n):
             return u, lam, iteration, R_vector
@@ -366,6 +390,9 @@ def _newton(ctx: _Context, u, lam, *, tangent_start=False, start_residual=None, 
             du[fixed] = dlam * system.prescribed_rate[fixed]
         u, R, alpha, lam = _line_search(ctx, u, du, R, lam, dlam, constraint,
                                         predictor=constraint is not None and tangent_start and iteration == 0)
+        if any([term.after_iteration(u, lam) for term in cycling]):
+            R = _residual(ctx, u, lam, constraint)
+            ctx.log.held += 1
     raise Diverged(f"no convergence in {settings.max_iterations} iterations")
 
 

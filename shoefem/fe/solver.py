@@ -99,7 +99,10 @@ class LoadSteps:
     growth_factor : float
         Increment multiplier after an increment of ``easy_iterations`` or fewer.
     easy_iterations : int
-        Newton iterations counted as easy.
+        Newton iterations counted as easy. 7: a healthy frictional increment of the
+        coarse roller takes 6-9 (frictionless 5-7); growth after 5 or fewer kept
+        frictional runs at their small first increments (14 steps instead of 10 to
+        100 N on the steel rail).
     force_rtol : float
         Force control: the controlled force converges to each increment's target within
         ``force_rtol * force_n`` (with the equilibrium, in the same Newton iterations).
@@ -116,7 +119,7 @@ class LoadSteps:
     max_step: float = 1.0
     cutback_factor: float = 0.5
     growth_factor: float = 1.5
-    easy_iterations: int = 5
+    easy_iterations: int = 7
     force_rtol: float = 1.0e-4
 
     def __post_init__(self):
@@ -451,6 +454,8 @@ def _progress_line(lam, end, iterations, elapsed, load, force):
 def _result(steps, totals, linear, clock, log):
     stats = {"assembly_s": log.assembly_s, "linear_s": log.linear_s, "tangents": log.tangents,
              "insufficient_line_searches": log.insufficient,
+             # cycle breaking: iterations after which states were held, releases that were wrong
+             "held_iterations": log.held, "wrong_releases": log.released,
              # iterations of increments that were not committed (failed, or past the target)
              "discarded_iterations": totals["discarded"]}
     if hasattr(linear, "iterations"):
