@@ -79,10 +79,12 @@ class ReproducePlan:
 
 def fe_case_cost(case: FECase) -> float:
     """Rough relative run time of an FE case, to start the long ones first: friction
-    multiplies the Newton iterations (coarse roller to 100 N on the steel rail: 129 / 200 /
-    169 at mu 0.2 / 0.4 / 0.6 against 61, benchmarks/RESULTS.md), a tilted or curved rail
-    adds a little (--quick: 41-52 against 47)."""
-    return (1.0 + 2.5 * min(case.contact.friction_coefficient, 0.6)) * (1.0 if case.rail.shape == "flat" else 1.1)
+    costs more Newton iterations and an unsymmetric factorisation per tangent (coarse
+    roller to 100 N on the steel rail: 49-56 s at mu 0.2-0.4 and 41 s at 0.6 against 25 s
+    frictionless, benchmarks/RESULTS.md), a tilted or curved rail adds a little
+    (--quick: 41-54 iterations against 43)."""
+    friction = case.contact.friction_coefficient
+    return (1.0 if friction == 0.0 else 2.0 if friction < 0.5 else 1.7) * (1.0 if case.rail.shape == "flat" else 1.1)
 
 
 def add_along_incline(cases: list[FECase], paths: dict) -> tuple[list[FECase], dict]:
