@@ -21,7 +21,8 @@ Three back ends behind one interface, ``solver.solve(matrix, rhs) -> x``:
 
 ``make_linear_solver("auto", ...)`` picks pardiso below ``AUTO_REUSE_DOFS`` unknowns,
 pardiso-pcg up to ``AUTO_KRYLOV_DOFS`` and amg-cg above (scipy when pypardiso is missing);
-for an unsymmetric tangent PARDISO's LU up to ``AUTO_KRYLOV_DOFS`` and amg-gmres above.
+for an unsymmetric tangent PARDISO's LU up to ``AUTO_KRYLOV_DOFS`` and amg-gmres above;
+for a contact tangent PARDISO (Cholesky or LU) at every size.
 """
 
 from __future__ import annotations
@@ -83,6 +84,18 @@ def _has_pardiso() -> bool:
     return True
 
 
+#: PARDISO's inputs (1-based iparm positions): user-set (1), METIS ordering (2), no
+#: refinement unless pivots were perturbed (8), pivot perturbation 1e-8 (10), no scaling
+#: (11) or matching (13) (MKL's choices for symmetric matrices), solve with A itself
+#: (12), Bunch-Kaufman pivoting of LDL^T (21), one-level parallel factorisation (24),
+#: matrix checks off (27), double precision (28), 1-based indices (35). Measured on the
+#: fine roller's contact tangent (benchmarks/linear_solvers_offline.py, RESULTS.md):
+#: parallel nested dissection (2 = 3) and the two-level factorisation (24 = 1 or 10)
+#: were no faster; minimum degree (2 = 0) needed 2.6x the flops; the single-precision
+#: factor (28 = 1) broke down (NaN) on the nearly incompressible tangent, scaled or not.
+_PARDISO_INPUTS = {1: 1, 2: 2, 8: 0, 10: 8, 11: 0, 12: 0, 13: 0, 21: 1, 24: 0, 25: 0, 27: 0, 28: 0, 35: 0}
+
+
 class _Pardiso:
     """One MKL PARDISO instance (through pypardiso's ctypes binding) that keeps its
     symbolic analysis while the sparsity pattern stays the same.
@@ -107,8 +120,13 @@ class _Pardiso:
 
         self.symmetric = symmetric
         self._binding = pypardiso.PyPardisoSolver(mtype=2 if symmetric else 11)
-        self._binding.set_iparm(2, 3)     # parallel nested-dissection reordering
-        self._binding.set_iparm(12, 0)    # solve A x = b with A in CSR
+        # iparm(1) = 0 (pypardiso's) lets MKL fill in its defaults and ignores every other input.
+        # The inputs are set here instead, MKL's defaults but for iparm(8) = 0: no iterative
+        # refinement unless pivots were perturbed (MKL then does two steps itself). The
+        # defaults refine twice, which took a substitution of the fine roller's contact tangent
+        # from 0.11 s to 0.27 s for a residual of 2e-14 either way (docs/fe.md).
+        for position, value in _PARDISO_INPUTS.items():
+            self._binding.set_iparm(position, value)
         if not symmetric:
             # The frictional tangent is a stiffness matrix with a dominant diagonal and a small
             # unsymmetric part: PARDISO's defaults for unsymmetric matrices (iparm(1) = 0),
@@ -579,17 +597,19 @@ def make_linear_solver(name: str = "auto", *, n_dofs: int, coordinates: np.ndarr
 
     ``auto`` takes pardiso (scipy when pypardiso is missing) below ``AUTO_REUSE_DOFS``
     unknowns, pardiso-pcg up to ``AUTO_KRYLOV_DOFS`` and amg-cg above; ``coordinates``
-    (N, 3) are needed by amg-cg. With ``contact`` (a tangent whose contact set changes
-    between iterations) ``auto`` factorises afresh up to ``AUTO_KRYLOV_DOFS``: an old
-    factor preconditions poorly once the set changed, and on the fine roller (111,843
-    unknowns, 50 N) pardiso-pcg took 86 Newton iterations with 10 failed line searches
-    and 316 s against PARDISO's 74, none and 275 s (docs/fe.md).
+    (N, 3) are needed by amg-cg. With ``contact`` (the roller's tangent: penalty contact
+    on a nearly incompressible lining) ``auto`` factorises afresh at every size: on saved
+    contact tangents of the fine roller (111,843 unknowns) CG preconditioned by the factor
+    of the previous Newton iteration's tangent needed 120-210 iterations to 1e-10, and
+    AMG-CG 109 iterations to 1e-3 and 883 to 1e-8 at 0.28 s each, against 3 s for a
+    factorisation; at the study preset (524,799) a factorisation took 49 s and 4.3 GB
+    (docs/fe.md, benchmarks/RESULTS.md).
 
     ``symmetric=False`` (frictional contact) asks for a solver of unsymmetric matrices:
     ``auto`` gives PARDISO's unsymmetric LU (SuperLU without pypardiso) up to
-    ``AUTO_KRYLOV_DOFS`` unknowns and amg-gmres above, ``pardiso`` that LU, ``scipy``
-    SuperLU; ``amg-cg`` becomes amg-gmres, and ``pardiso-pcg`` (CG needs a symmetric
-    tangent) becomes the LU, with a warning.
+    ``AUTO_KRYLOV_DOFS`` unknowns, and with ``contact`` at every size, and amg-gmres
+    above, ``pardiso`` that LU, ``scipy`` SuperLU; ``amg-cg`` becomes amg-gmres, and
+    ``pardiso-pcg`` (CG needs a symmetric tangent) becomes the LU, with a warning.
     """
     if name not in LINEAR_SOLVERS:
         raise ValueError(f"linear_solver must be one of {', '.join(LINEAR_SOLVERS)}, got {name!r}")
@@ -598,7 +618,8 @@ def make_linear_solver(name: str = "auto", *, n_dofs: int, coordinates: np.ndarr
             LOG.warning("linear_solver 'pardiso-pcg' needs a symmetric tangent; the unsymmetric (frictional) "
                         "tangent is factorised by PARDISO's LU instead")
             name = "pardiso"
-        if name == "amg-cg" or (name == "auto" and n_dofs > AUTO_KRYLOV_DOFS and coordinates is not None):
+        if name == "amg-cg" or (name == "auto" and n_dofs > AUTO_KRYLOV_DOFS and coordinates is not None
+                                and not (contact and _has_pardiso())):
             name = "amg-gmres"
         if name == "amg-gmres":
             if coordinates is None:
@@ -614,7 +635,9 @@ def make_linear_solver(name: str = "auto", *, n_dofs: int, coordinates: np.ndarr
             raise ValueError("linear_solver 'amg-gmres' needs the node coordinates (rigid-body modes)")
         return AmgGmresSolver(coordinates, rtol=krylov_rtol)
     if name == "auto":
-        if n_dofs > AUTO_KRYLOV_DOFS and coordinates is not None:
+        if contact and _has_pardiso():
+            name = "pardiso"
+        elif n_dofs > AUTO_KRYLOV_DOFS and coordinates is not None:
             name = "amg-cg"
         elif not _has_pardiso():
             name = "scipy"

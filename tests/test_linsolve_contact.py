@@ -1,0 +1,49 @@
+"""The linear solver of contact tangents: PARDISO at every size, with its inputs set
+(no iterative refinement of an accurate Cholesky solve)."""
+
+import numpy as np
+import pytest
+
+from shoefem.fe.linsolve import make_linear_solver
+from shoefem.fe.linsolve import constrain as _constrain
+from shoefem.fe.verification import BlockParams, build_block_system
+
+
+@pytest.fixture(scope="module")
+def stiffness():
+    """The small-strain stiffness of a block (positive definite once constrained)."""
+    system = build_block_system(BlockParams(divisions=(5, 5, 3)))
+    _, K = system.residual_and_tangent(np.zeros(system.n_dofs), 0.0)
+    rhs = np.random.default_rng(3).standard_normal(system.n_dofs)
+    rhs[system.fixed] = 0.0
+    return _constrain(K, system.fixed), rhs, system.coordinates
+
+
+def test_auto_factorises_contact_tangents_at_every_size(stiffness):
+    pytest.importorskip("pypardiso")
+    _, _, coordinates = stiffness
+    for n_dofs in (10_000, 120_000, 524_799):
+        assert make_linear_solver("auto", n_dofs=n_dofs, coordinates=coordinates, contact=True).name == "pardiso"
+        assert make_linear_solver("auto", n_dofs=n_dofs, coordinates=coordinates, contact=True,
+                                  symmetric=False).name == "pardiso-unsymmetric"
+    # without contact (the block) the Krylov solvers stay above AUTO_KRYLOV_DOFS
+    assert make_linear_solver("auto", n_dofs=524_799, coordinates=coordinates).name == "amg-cg"
+    assert make_linear_solver("auto", n_dofs=524_799, coordinates=coordinates, symmetric=False).name == "amg-gmres"
+    # an explicit choice is kept
+    assert make_linear_solver("amg-cg", n_dofs=524_799, coordinates=coordinates, contact=True).name == "amg-cg"
+
+
+@pytest.mark.parametrize("symmetric", [True, False])
+def test_pardiso_uses_its_inputs_and_does_not_refine_an_accurate_solve(stiffness, symmetric):
+    pytest.importorskip("pypardiso")
+    from shoefem.fe.linsolve import PardisoSolver
+
+    K, rhs, _ = stiffness
+    solver = PardisoSolver(symmetric=symmetric)
+    x = solver.solve(K, rhs)
+    iparm = solver._pardiso._binding.iparm
+    assert iparm[0] == 1                 # iparm(1): the inputs below are read, not MKL's defaults
+    assert iparm[7] == 0 and iparm[6] == 0   # iparm(8) no refinement asked, iparm(7) none done
+    assert iparm[13] == 0                # iparm(14): no perturbed pivot
+    assert solver._pardiso.mtype == (2 if symmetric else 11)
+    assert np.linalg.norm(K @ x - rhs) < 1e-12 * np.linalg.norm(rhs)
