@@ -6,7 +6,10 @@ Each preset runs in its own process (so its peak resident memory is its own); th
 build is timed apart from the solve. Frictionless, study rubber, flat rail.
 
     python benchmarks/bench_roller_scale.py [--presets coarse fine study] [--rail rigid|steel]
-        [--out benchmarks/out/roller_scale]
+        [--linear-solver auto] [--out benchmarks/out/roller_scale] [--plot-only]
+
+``--plot-only`` draws the curves of ``--presets`` already solved into ``--out`` (e.g. the
+study preset's from an earlier, hour-long run) without solving.
 
 Targets (issue 11): coarse < 8 s, fine < 60 s, study < 600 s and < 8 GB for the solve.
 """
@@ -44,7 +47,7 @@ def run_one(preset: str, rail: str, out: Path, linear_solver: str) -> dict:
                                material=get_material("study-rubber"), contact=ContactParams())
     built = time.perf_counter()
     result = solve_roller(model, LoadSteps(control="force", force_n=50.0, approach_m=2e-3, steps=8),
-                          SolverSettings(linear_solver=linear_solver), progress=False)
+                          SolverSettings(linear_solver=linear_solver), progress="lines")
     solved = time.perf_counter()
     record = {
         "preset": preset, "rail": rail, "lining_hexahedra": int(lining_mesh.nelements),
@@ -68,21 +71,34 @@ def run_one(preset: str, rail: str, out: Path, linear_solver: str) -> dict:
 
 
 def plot(records: list[dict], out: Path) -> Path:
+    """The curves of ``records`` (left) and the approach at the target force against the
+    lining's hexahedra (right: mesh convergence)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
 
-    fig, ax = plt.subplots(figsize=(6, 4))
+    records = sorted(records, key=lambda record: record["lining_hexahedra"])
+    fig, (ax, conv) = plt.subplots(1, 2, figsize=(10, 4), gridspec_kw={"width_ratios": [3, 2]})
     for record in records:
         data = np.loadtxt(out / f"{record['preset']}_{record['rail']}_curve.csv", delimiter=",", skiprows=1)
         ax.plot(data[:, 0] * 1e3, data[:, 1], marker="o", ms=3,
-                label=f"{record['preset']} ({record['lining_hexahedra']:,} lining hexes)")
+                label=f"{record['preset']} ({record['lining_hexahedra']:,} lining hexes, {record['dofs']:,} DOFs)")
     ax.set_xlabel("rail approach (mm)")
     ax.set_ylabel("contact force (N)")
-    ax.set_title(f"reference roller, {records[0]['rail']} flat rail, study rubber, frictionless")
+    ax.set_title(f"reference roller, {records[0]['rail']} flat rail, study rubber, frictionless", fontsize=9)
     ax.grid(True, alpha=0.3)
-    ax.legend()
+    ax.legend(fontsize=8)
+    hexes = [record["lining_hexahedra"] for record in records]
+    approach = [record["approach_m"] * 1e3 for record in records]
+    conv.semilogx(hexes, approach, marker="s")
+    for record, x, y in zip(records, hexes, approach):
+        conv.annotate(f"{record['preset']}\n{y:.5f} mm", (x, y), textcoords="offset points", xytext=(4, 4),
+                      fontsize=8)
+    conv.set_xlabel("lining hexahedra")
+    conv.set_ylabel(f"approach at {records[-1]['force_n']:.0f} N (mm)")
+    conv.set_title("mesh convergence", fontsize=9)
+    conv.grid(True, alpha=0.3, which="both")
     path = out / "curves_by_preset.png"
     fig.tight_layout()
     fig.savefig(path, dpi=130)
@@ -95,10 +111,16 @@ def main(argv=None) -> int:
     parser.add_argument("--rail", choices=("rigid", "steel"), default="rigid")
     parser.add_argument("--linear-solver", default="auto")
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "out" / "roller_scale")
+    parser.add_argument("--plot-only", action="store_true",
+                        help="no solve: plot the curves of --presets already in --out")
     parser.add_argument("--one", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.one:
         run_one(args.one, args.rail, args.out, args.linear_solver)
+        return 0
+    if args.plot_only:
+        records = [json.loads((args.out / f"{preset}_{args.rail}.json").read_text()) for preset in args.presets]
+        print(f"curves: {plot(records, args.out)}")
         return 0
     print(f"load average at start: {os.getloadavg()}", flush=True)
     records = []
