@@ -250,7 +250,7 @@ class SurfaceContact:
         self._updates = 0
         # cycle breaking within one Newton solve (after_iteration / settle)
         self._held = np.zeros(len(slaves.nodes), dtype=np.int8)
-        self._seen: list[np.ndarray] = []
+        self._seen: list[tuple[np.ndarray, np.ndarray]] = []   # (state, slip) of the last iterates
         self._settles = 0
         self.committed_result: ContactResult | None = None
 
@@ -407,7 +407,7 @@ class SurfaceContact:
         """Gaps, pressures, tractions, stick/slip and totals at ``u`` with the committed
         history."""
         kin = self._kinematics(u, load_factor)
-        law = self._law(kin)
+        law = self._law(kin, held=False)
         area = self.slaves.area_m2
         pressed = law.pressure > 0.0
         position = self.slaves.coords_m + np.asarray(u)[self.slaves.dofs]
@@ -431,7 +431,7 @@ class SurfaceContact:
         augmentations."""
         kin = self._kinematics(u, load_factor)
         anchor, d_anchor = self._anchors(kin)
-        law = self._law(kin, (anchor, d_anchor))
+        law = self._law(kin, (anchor, d_anchor), held=False)
         self.committed_result = self.compute_result(u, load_factor)
         point = kin.projection.point_m
         if self.friction.mu > 0.0:
@@ -463,7 +463,7 @@ class SurfaceContact:
         if not self.params.augmented_lagrangian:
             return False
         kin = self._kinematics(u, load_factor)
-        law = self._law(kin)
+        law = self._law(kin, held=False)
         area = self.slaves.area_m2
         total = np.sum(area * law.pressure)
         change = np.sum(area * np.abs(law.pressure - self._multiplier))
