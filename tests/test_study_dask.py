@@ -232,3 +232,22 @@ def test_cases_are_submitted_longest_first_and_outcomes_keep_their_order(tmp_pat
     assert started == sorted(stiffness, reverse=True)
     assert [o.case.car.shoe_spring_stiffness_n_per_m for o in study.outcomes] == list(stiffness)
     assert all(o.ok for o in study.outcomes)
+
+
+def _profiler_enabled():
+    import dask
+
+    return dask.config.get("distributed.worker.profile.enabled")
+
+
+def test_local_cluster_workers_run_without_the_dask_profiler():
+    """Its 10 ms samples hold the GIL that the FE kernels' short NumPy calls release and take
+    back: reproduce --quick's FE phase took 71-76 s with it, 57-61 s without (RESULTS.md)."""
+    from shoefem.study.runner import _connect
+
+    client, local = _connect(ClusterSettings(workers=1, host="127.0.0.1"))
+    try:
+        assert set(client.run(_profiler_enabled).values()) == {False}
+    finally:
+        client.close()
+        local.close()
