@@ -129,12 +129,11 @@ class _Pardiso:
             self._binding.set_iparm(position, value)
         if not symmetric:
             # The frictional tangent is a stiffness matrix with a dominant diagonal and a small
-            # unsymmetric part: PARDISO's defaults for unsymmetric matrices (iparm(1) = 0),
-            # scaling and weighted matching, cost 22% of each LU (coarse steel-rail roller,
-            # mu 0.2: 264 -> 207 ms, residual 4e-13 both). Explicit settings instead: METIS
-            # ordering, pivot perturbation 1e-13, no scaling, no matching.
-            for position, value in ((1, 1), (2, 2), (10, 13), (11, 0), (13, 0)):
-                self._binding.set_iparm(position, value)
+            # unsymmetric part: MKL's own choices for unsymmetric matrices, scaling and weighted
+            # matching, cost 22% of each LU (coarse steel-rail roller, mu 0.2: 264 -> 207 ms,
+            # residual 4e-13 both), so _PARDISO_INPUTS keeps them off here too; only the pivot
+            # perturbation is MKL's unsymmetric one, 1e-13.
+            self._binding.set_iparm(10, 13)
         self._pattern = None              # (indptr, indices) of the analysed full matrix
         self._ia = self._ja = self._take = self._data = None
         self.analyses = self.factorizations = 0

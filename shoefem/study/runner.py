@@ -221,7 +221,7 @@ def _connect(cluster: ClusterSettings):
 
     # Dask's statistical profiler samples the worker thread every 10 ms holding the GIL,
     # which the FE kernels' many short NumPy calls release and take back: with it on,
-    # reproduce --quick's FE phase took 71-76 s, without it 61 s (benchmarks/RESULTS.md)
+    # reproduce --quick's FE phase took 71-76 s, without it 57-63 s (benchmarks/RESULTS.md)
     with dask.config.set({"distributed.worker.profile.enabled": False}):
         local = LocalCluster(n_workers=cluster.local_workers, threads_per_worker=1, processes=True,
                              host=cluster.host, dashboard_address=":0",
