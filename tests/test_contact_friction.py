@@ -14,11 +14,12 @@ from test_contact_tangent import (E_PA, STEP, SURFACES, assert_away_from_switche
 FLAT = SURFACES["flat"]
 
 
-def one_node(mu=0.4, ratio=0.004, size_m=1e-3):
+def one_node(mu=0.4, ratio=0.004, size_m=1e-3, touch_anchor="end"):
     slaves = ContactSlaves(nodes=np.array([0]), coords_m=np.zeros((1, 3)),
                            dofs=np.array([[0, 1, 2]]), area_m2=np.array([1e-6]),
                            size_m=np.array([size_m]))
-    params = ContactParams(friction_coefficient=mu, penalty_scale=10.0, elastic_slip_ratio=ratio)
+    params = ContactParams(friction_coefficient=mu, penalty_scale=10.0, elastic_slip_ratio=ratio,
+                           touch_anchor=touch_anchor)
     return SurfaceContact(slaves=slaves, master=RigidMaster(surface=FLAT), params=params,
                           youngs_modulus_pa=E_PA, n_dofs=3)
 
@@ -106,10 +107,46 @@ def test_tangent_on_both_sides_of_the_stick_slip_boundary(shape, master, law):
     assert fd_error(term, u) < 1e-6
 
 
-def test_node_touching_during_a_step_is_anchored_where_it_touched():
-    # committed open 1e-5 m above the flat; the step moves it 4e-6 m along x and 2e-5 m
-    # down: it crosses the face half way, so only the second half (2e-6 m) is slip
+def test_node_touching_during_a_step_is_anchored_at_the_step_end():
+    # touch_anchor "end" (default): committed open 1e-5 m above the flat, the step moves it
+    # 4e-6 m along x and 2e-5 m down: no friction in this step, anchored at its projection
     term = one_node(ratio=0.004)
+    term.commit(np.array([0.0, 0.0, 1e-5]), 0.0)
+    u = np.array([4e-6, 0.0, -1e-5])
+    result = term.compute_result(u, 0.0)
+    normal = 10.0 * E_PA / 1e-3 * 1e-6 * 1e-5
+    assert result.normal_force_n == pytest.approx(normal, rel=1e-14)
+    assert result.state[0] == STICK
+    assert np.abs(result.tangential_force_n).max() == 0.0
+    assert fd_error(term, u) < 1e-6
+    term.commit(u, 0.0)
+    np.testing.assert_allclose(term.anchors_m[0], [4e-6, 0.0, 0.0], rtol=1e-12, atol=1e-20)
+    # from now on the committed anchor holds: 2e-6 m further is stick force mu N 2e-6 / gamma
+    on = term.compute_result(np.array([6e-6, 0.0, -1e-5]), 0.0)
+    assert -on.tangential_force_n[0] == pytest.approx(0.4 * normal * 2e-6 / 4e-6, rel=1e-12)
+
+
+def test_node_open_on_the_face_at_the_commit_touched_at_the_start():
+    # touch_anchor "end": a node committed open exactly on the face (gap 0) is anchored where
+    # it was, as the crossing rule's s = 0: its whole move is slip
+    term = one_node(ratio=0.004)
+    term.commit(np.zeros(3), 0.0)
+    assert term.committed_result.state[0] == OPEN
+    result = term.compute_result(np.array([2e-6, 0.0, -1e-5]), 0.0)
+    normal = 10.0 * E_PA / 1e-3 * 1e-6 * 1e-5
+    assert -result.tangential_force_n[0] == pytest.approx(0.4 * normal * 2e-6 / 4e-6, rel=1e-12)
+
+
+def test_touch_anchor_is_checked():
+    with pytest.raises(ValueError, match="touch_anchor must be one of end, crossing, got 'start'"):
+        ContactParams(touch_anchor="start")
+
+
+def test_node_touching_during_a_step_is_anchored_where_it_touched():
+    # touch_anchor "crossing": committed open 1e-5 m above the flat; the step moves it 4e-6 m
+    # along x and 2e-5 m down: it crosses the face half way, so only the second half
+    # (2e-6 m) is slip
+    term = one_node(ratio=0.004, touch_anchor="crossing")
     term.commit(np.array([0.0, 0.0, 1e-5]), 0.0)
     u = np.array([4e-6, 0.0, -1e-5])
     result = term.compute_result(u, 0.0)
@@ -153,10 +190,11 @@ def lifted_then_pressed(term, slaves, n_dofs, seed, slide_m=4e-6):
 @pytest.mark.parametrize("law", FRICTION_LAWS)
 @pytest.mark.parametrize("shape", sorted(SURFACES))
 def test_first_touch_tangent_matches_finite_differences(shape, law):
+    # touch_anchor "crossing": the anchors of the touching nodes depend on the iterate
     lining = slave_block()
     slaves = build_slaves(lining)
     term = SurfaceContact(slaves=slaves, master=RigidMaster(surface=SURFACES[shape]),
-                          params=law_params(0.3, law), youngs_modulus_pa=E_PA,
+                          params=law_params(0.3, law, touch_anchor="crossing"), youngs_modulus_pa=E_PA,
                           n_dofs=3 * lining.nvertices)
     u = lifted_then_pressed(term, slaves, term.n_dofs, seed=41)
     result = term.compute_result(u, 0.0)
@@ -178,13 +216,72 @@ def test_first_touch_on_the_meshed_rail_matches_finite_differences(law):
     n_dofs = n_lining + 3 * rail.nvertices
     slaves = build_slaves(lining)
     master = build_meshed_master(rail, FLAT, dof_offset=n_lining)
-    term = SurfaceContact(slaves=slaves, master=master, params=law_params(0.3, law),
+    term = SurfaceContact(slaves=slaves, master=master, params=law_params(0.3, law, touch_anchor="crossing"),
                           youngs_modulus_pa=E_PA, n_dofs=n_dofs)
     u = lifted_then_pressed(term, slaves, n_dofs, seed=12)
     rng = np.random.default_rng(13)
     u[master.dofs] = np.array([1e-6, -2e-6, 3e-6]) + 2e-6 * rng.standard_normal(master.dofs.shape)
     result = term.compute_result(u, 0.0)
     assert {STICK, SLIP} <= set(result.state)
+    assert_away_from_switches(term, u)
+    assert cone_margin_m(term, u) > 100 * STEP
+    assert fd_error(term, u) < 1e-6
+
+
+def pressed_then_touching(term, slaves, n_dofs, seed):
+    """Half of the slaves pressed at the last commit (anchored there), the other half open
+    then; at the returned u all are pressed and have moved on along the face by 0.5-1.5
+    gamma: the first half sticks or slides, the second touches during the step."""
+    u = lifted_then_pressed(term, slaves, n_dofs, seed=seed)
+    rng = np.random.default_rng(seed + 1)
+    count = len(slaves.nodes)
+    fresh = rng.random(count) < 0.5
+    committed = u.copy()
+    committed[slaves.dofs[fresh, 2]] += 2e-5
+    term.commit(committed, 0.0)
+    assert np.all(term.committed_result.state[fresh] == OPEN)
+    assert np.all(term.committed_result.state[~fresh] != OPEN)
+    slide = term.friction.gamma_m * (0.5 + rng.random(count))
+    angle = 2.0 * np.pi * rng.random(count)
+    u[slaves.dofs[:, 0]] += slide * np.cos(angle)
+    u[slaves.dofs[:, 1]] += slide * np.sin(angle)
+    return u, fresh
+
+
+@pytest.mark.parametrize("shape", sorted(SURFACES))
+def test_touch_at_the_step_end_tangent_matches_finite_differences(shape):
+    # touch_anchor "end": the nodes touching during the step carry no friction and their
+    # anchor follows them (da/dy = I); the others stick or slide from their anchors
+    lining = slave_block()
+    slaves = build_slaves(lining)
+    term = SurfaceContact(slaves=slaves, master=RigidMaster(surface=SURFACES[shape]),
+                          params=law_params(0.3, "elastic-slip"), youngs_modulus_pa=E_PA,
+                          n_dofs=3 * lining.nvertices)
+    u, fresh = pressed_then_touching(term, slaves, term.n_dofs, seed=41)
+    result = term.compute_result(u, 0.0)
+    assert np.all(result.pressure_pa > 0.0)
+    assert np.all(result.state[fresh] == STICK)
+    assert np.abs(result.tangential_traction_pa[fresh]).max() == 0.0
+    assert {STICK, SLIP} <= set(result.state[~fresh])
+    assert_away_from_switches(term, u)
+    assert cone_margin_m(term, u) > 100 * STEP
+    assert fd_error(term, u) < 1e-6
+
+
+def test_touch_at_the_step_end_on_the_meshed_rail_matches_finite_differences():
+    lining, rail = slave_block(), rail_block()
+    n_lining = 3 * lining.nvertices
+    n_dofs = n_lining + 3 * rail.nvertices
+    slaves = build_slaves(lining)
+    master = build_meshed_master(rail, FLAT, dof_offset=n_lining)
+    term = SurfaceContact(slaves=slaves, master=master, params=law_params(0.3, "elastic-slip"),
+                          youngs_modulus_pa=E_PA, n_dofs=n_dofs)
+    u, fresh = pressed_then_touching(term, slaves, n_dofs, seed=12)
+    rng = np.random.default_rng(13)
+    u[master.dofs] = np.array([1e-7, -2e-7, 3e-7]) + 2e-7 * rng.standard_normal(master.dofs.shape)
+    result = term.compute_result(u, 0.0)
+    assert np.all(result.state[fresh] == STICK)
+    assert {STICK, SLIP} <= set(result.state[~fresh])
     assert_away_from_switches(term, u)
     assert cone_margin_m(term, u) > 100 * STEP
     assert fd_error(term, u) < 1e-6

@@ -57,10 +57,10 @@ def assert_away_from_switches(term, u):
         assert np.all(np.abs(trial[sticking] - limit[sticking]) > 1e-3 * limit[sticking])
 
 
-def law_params(mu, law, penalty_scale=2.0):
+def law_params(mu, law, penalty_scale=2.0, touch_anchor="end"):
     """Both laws with a stick limit of a few um here: eps_T = eps_N, or gamma = 4 um."""
     return ContactParams(friction_coefficient=mu, friction_law=law, penalty_scale=penalty_scale,
-                         tangential_penalty_ratio=1.0, elastic_slip_ratio=0.004)
+                         tangential_penalty_ratio=1.0, elastic_slip_ratio=0.004, touch_anchor=touch_anchor)
 
 
 def rigid_term(surface, mu, penalty_scale=2.0, law="penalty"):

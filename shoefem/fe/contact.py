@@ -37,23 +37,38 @@ The force of the rail on the slave is ``f = f_N + f_T``; ``mu = 0`` gives ``f_T 
 The slave's residual row is ``-f`` (sign of an internal force, see ``ResidualTerm``).
 
 Anchors. A node in contact at the last commit keeps its committed anchor. A node that
-was open at the last commit (at relative position ``y0``, effective gap
-``e0 = g(y0) - lambda_N / eps_N``) is anchored where its straight path from ``y0`` to
-``y`` crosses the zero-pressure level, the effective gap ``e = g - lambda_N / eps_N``
-interpolated linearly along the path::
+was open at the last commit (at relative position ``y0``) touched during the step; two
+rules (``ContactParams.touch_anchor``):
 
-    a = y0 + s (y - y0),   s = e0 / (e0 - e)   (e0 > 0 > e; else s = 0)
+- ``end`` (default): if it was above the zero-pressure level (``e0 > 0``, see below), it
+  is anchored where it is, ``a = y`` (``da/dy = I``): it carries no friction in the step
+  it touches, and its friction history starts at that step's end (a node open on the
+  level, ``e0 = 0``, touched at the start: ``a = y0``).
+  This is the exact-constraint limit of the crossing rule below: a node that ends on the
+  face (``eps_N -> oo``) crosses it at the end of its straight path.
+- ``crossing``: it is anchored where its straight path from ``y0`` to ``y`` crosses the
+  zero-pressure level, the effective gap ``e = g - lambda_N / eps_N`` (``e0`` at ``y0``)
+  interpolated linearly along the path::
 
-so tangential motion before the touch is not slip. On commit an open node's anchor moves
-to its projection ``p(y)``, a sliding node's to ``p(y) + s_c t`` (on the cone), a sticking
-node's is its current anchor (the crossing point if it touched during the step).
+      a = y0 + s (y - y0),   s = e0 / (e0 - e)   (e0 > 0 > e; else s = 0)
+
+  The part of the path after the crossing exists only because a penalty lets the node
+  end ``p / eps_N`` below the face; counted as slip and amplified by the stick stiffness
+  ``mu N / gamma`` it makes the answer drift with ``gamma`` (docs/contact.md).
+
+Either way tangential motion before the touch is not slip. On commit an open node's
+anchor moves to its projection ``p(y)``, a sliding node's to ``p(y) + s_c t`` (on the
+cone), a sticking node's is its current anchor (for a node that touched during the step:
+its projection ``p(y)`` under ``end``, the crossing point under ``crossing``).
 
 Linearisation, per slave (``K = df/dy``, all terms kept)::
 
     dN/dy     = -A eps_N n^T                    (active nodes)
     df_N/dy   = n dN/dy + N H
     dg_T/dy   = (I - n n^T)(I - da/dy) - (n.v) H - n (H v)^T,      v = y - a
-    da/dy     = s I + e0 / (e0 - e)^2 (y - y0) n^T    (touched during the step; else 0)
+    da/dy     = I                                     (touched during the step, ``end``)
+              = s I + e0 / (e0 - e)^2 (y - y0) n^T  (touched during the step, ``crossing``)
+              = 0                                     (committed anchor)
     stick:  df_T/dy = -k dg_T/dy - g_T dk/dy,    dk/dy = (mu / gamma) dN/dy (elastic-slip),
                                                  0 (penalty)
     slip:   df_T/dy = mu t dN/dy - mu N (I - t t^T) dg_T/dy / |g_T|
@@ -76,8 +91,11 @@ from shoefem.validation import check_min_int, check_nonnegative, check_positive,
 
 _MAX_SETTLES = 3     # rounds of cycle breaking per Newton solve
 
+#: where a node that touches during a step is anchored (``ContactParams.touch_anchor``)
+TOUCH_ANCHORS = ("end", "crossing")
+
 __all__ = ["ContactParams", "ContactResult", "ContactSlaves", "SurfaceContact", "build_slaves",
-           "penalty_n_per_m3", "FRICTION_LAWS", "OPEN", "STICK", "SLIP"]
+           "penalty_n_per_m3", "FRICTION_LAWS", "TOUCH_ANCHORS", "OPEN", "STICK", "SLIP"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -96,9 +114,13 @@ class ContactParams:
     elastic_slip_ratio : float
         ``gamma / h``, the elastic slip at which a sticking node starts to slide, as a
         fraction of its tread element size, in (0, 0.1]. Default 0.001: halving it
-        changes the 50 N approach of the coarse reference roller by 0.035% at mu 0.2 and
-        by 0.08-0.09% at mu 0.6 (``benchmarks/RESULTS.md``); check a smaller one where
-        a frictional answer must be accurate to better than that.
+        changes the 50 N approach of the coarse reference roller by 0.04% at mu 0.6
+        (``benchmarks/RESULTS.md``); check a smaller one where a frictional answer must
+        be accurate to better than that.
+    touch_anchor : {"end", "crossing"}
+        Where a node that touches during a load step is anchored: where it is at the end
+        of the step (no friction in that step), or where its straight path crossed the
+        zero-pressure level (see the module docstring; ``docs/contact.md``).
     tangential_penalty_ratio : float
         ``eps_T / eps_N`` of the ``penalty`` law. Its elastic slip ``mu p / eps_T`` is
         1e-8 to 4e-7 m on the reference roller, far below Newton's corrections, which
@@ -119,6 +141,7 @@ class ContactParams:
     friction_coefficient: float = 0.0
     friction_law: str = "elastic-slip"
     elastic_slip_ratio: float = 0.001
+    touch_anchor: str = "end"
     tangential_penalty_ratio: float = 0.1
     augmented_lagrangian: bool = False
     augmentation_tol: float = 1.0e-3
@@ -132,6 +155,8 @@ class ContactParams:
             raise ValueError(f"friction_law must be one of {', '.join(FRICTION_LAWS)}, "
                              f"got {self.friction_law!r}")
         check_range("elastic_slip_ratio", self.elastic_slip_ratio, 0.0, 0.1, low_open=True)
+        if self.touch_anchor not in TOUCH_ANCHORS:
+            raise ValueError(f"touch_anchor must be one of {', '.join(TOUCH_ANCHORS)}, got {self.touch_anchor!r}")
         if not isinstance(self.augmented_lagrangian, bool):
             raise ValueError(f"augmented_lagrangian must be true or false, "
                              f"got {self.augmented_lagrangian!r}")
@@ -281,11 +306,18 @@ class SurfaceContact:
 
     def _anchors(self, kin: MasterKinematics) -> tuple[np.ndarray, np.ndarray]:
         """Anchors (n, 3) at ``kin`` and their derivative da/dy (n, 3, 3): committed, or,
-        for nodes open at the last commit, the crossing of the path from there to ``y``
-        with the zero-pressure level (module docstring)."""
+        for nodes open at the last commit, ``y`` itself (``touch_anchor`` "end") or the
+        crossing of the path from there to ``y`` with the zero-pressure level
+        ("crossing"; module docstring)."""
         y, start = kin.y_m, self._start_m
         offset = self._multiplier / self.eps_n
         before, now = self._start_gap_m - offset, kin.projection.gap_m - offset
+        if self.params.touch_anchor == "end":
+            # open above the zero-pressure level at the commit: anchored where it is; open on
+            # it (e0 = 0): touched at the start, like s = 0 of the crossing rule
+            above = self._touching & (before > 0.0)
+            anchor = np.where(above[:, None], y, np.where(self._touching[:, None], start, self._anchor))
+            return anchor, np.where(above[:, None, None], np.eye(3), 0.0)
         crossed = self._touching & (before > 0.0) & (now < 0.0)
         drop = np.where(crossed, before - now, 1.0)
         s = np.where(crossed, before / drop, 0.0)
@@ -427,13 +459,16 @@ class SurfaceContact:
     def commit(self, u: np.ndarray, load_factor: float) -> None:
         """Accept ``u`` as a converged state: store its ``ContactResult`` in
         ``committed_result``, move the anchors of open and sliding nodes (a node that
-        touched during the step keeps its crossing point), and restart the count of
-        augmentations."""
+        touched during the step keeps its crossing point, or under ``touch_anchor`` "end"
+        its projection), and restart the count of augmentations."""
         kin = self._kinematics(u, load_factor)
         anchor, d_anchor = self._anchors(kin)
         law = self._law(kin, (anchor, d_anchor), held=False)
         self.committed_result = self.compute_result(u, load_factor)
         point = kin.projection.point_m
+        if self.params.touch_anchor == "end":   # touched during the step from above: on the face, same slip
+            anchor = np.where((self._touching & (self._start_gap_m - self._multiplier / self.eps_n > 0.0))[:, None],
+                              point, anchor)
         if self.friction.mu > 0.0:
             size = np.linalg.norm(law.tangential, axis=1)
             slid = point + (law.cone_slip_m / np.where(size > 0.0, size, 1.0))[:, None] \
