@@ -114,9 +114,9 @@ class ContactParams:
     elastic_slip_ratio : float
         ``gamma / h``, the elastic slip at which a sticking node starts to slide, as a
         fraction of its tread element size, in (0, 0.1]. Default 0.001: halving it
-        changes the 50 N approach of the coarse reference roller by 0.04% at mu 0.6
-        (``benchmarks/RESULTS.md``); check a smaller one where a frictional answer must
-        be accurate to better than that.
+        changes the 50 N approach of the coarse reference roller by 0.016 / 0.056 /
+        0.036% at mu 0.2 / 0.4 / 0.6 (``docs/contact.md``); check a smaller one where a
+        frictional answer must be accurate to better than that.
     touch_anchor : {"end", "crossing"}
         Where a node that touches during a load step is anchored: where it is at the end
         of the step (no friction in that step), or where its straight path crossed the
