@@ -5,6 +5,11 @@ convergence of the 50 N approach in the elastic slip gamma.
     python benchmarks/friction_convergence.py iterations [--jobs 2] [--timeout-s 900]
     python benchmarks/friction_convergence.py gamma [--jobs 2] [--timeout-s 900]
     python benchmarks/friction_convergence.py tables
+    ... [--touch-anchor end|crossing] [--ratios 0.001 0.0005 ...]
+
+``--touch-anchor`` runs the cases with that rule for the anchors of nodes that touch during
+a step (``ContactParams.touch_anchor``); every record says which rule it was run with, so
+keep one ``--store`` per rule. ``--ratios`` replaces the halving sequence of ``gamma``.
 
 Every case is ``shoefem.fe.roller.run_roller`` on ``MeshSettings.preset("coarse")``, study
 rubber, force control (``approach_m`` 4 mm, 10 nominal steps, as ``reproduce``), rigid or
@@ -37,13 +42,13 @@ def case_key(rail, force_n, mu, law, ratio, path="adaptive"):
     return f"{rail}|{force_n:g}|{mu:g}|{law}|{ratio}" + ("" if path == "adaptive" else f"|{path}")
 
 
-def _run(rail, force_n, mu, law, ratio, path, queue):
+def _run(rail, force_n, mu, law, ratio, path, anchor, queue):
     from shoefem.fe.contact import ContactParams
     from shoefem.fe.geometry import LiningParams, MeshSettings, RailParams
     from shoefem.fe.roller import LoadSteps, run_roller
     from shoefem.fe.solver import SolveError, SolverSettings
 
-    contact = ContactParams(friction_coefficient=mu, friction_law=law,
+    contact = ContactParams(friction_coefficient=mu, friction_law=law, touch_anchor=anchor,
                             elastic_slip_ratio=ratio or ContactParams().elastic_slip_ratio)
     geometry = {"mesh": MeshSettings.preset("coarse")}
     if rail.endswith("sector"):     # the small sector of tests/sector.py
@@ -69,14 +74,14 @@ def _run(rail, force_n, mu, law, ratio, path, queue):
     queue.put({"approach_m": float(result.approach_m[-1]), "force_n": float(result.force_n[-1]),
                "load_steps": len(result.approach_m) - 1,
                "iterations": int(result.iterations.sum()), "cutbacks": int(result.cutbacks),
-               "seconds": time.perf_counter() - clock, "error": error})
+               "seconds": time.perf_counter() - clock, "error": error, "touch_anchor": anchor})
 
 
-def run_case(spec, timeout_s):
+def run_case(spec, timeout_s, anchor="end"):
     """One case in a child process; a case over ``timeout_s`` is stopped and recorded."""
     spec = tuple(spec) + ("adaptive",) * (6 - len(spec))
     queue = multiprocessing.Queue()
-    child = multiprocessing.Process(target=_run, args=(*spec, queue))
+    child = multiprocessing.Process(target=_run, args=(*spec, anchor, queue))
     child.start()
     clock = time.perf_counter()
     try:
@@ -108,7 +113,7 @@ def _specs(part, default_ratio):
             + [("rigid", 50.0, mu, "penalty", None) for mu in MUS[::-1]])
 
 
-def run_part(part, store_path, jobs, timeout_s, skip, select):
+def run_part(part, store_path, jobs, timeout_s, skip, select, anchor="end"):
     import threading
     from concurrent.futures import ThreadPoolExecutor
 
@@ -122,7 +127,7 @@ def run_part(part, store_path, jobs, timeout_s, skip, select):
     lock = threading.Lock()
 
     def one(spec):
-        record = run_case(spec, timeout_s)
+        record = run_case(spec, timeout_s, anchor)
         record["date"] = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
         with lock:     # merge with what other runs stored meanwhile
             merged = json.loads(store_path.read_text()) if store_path.exists() else {}
@@ -206,9 +211,16 @@ def main(argv=None):
     parser.add_argument("--select", nargs="*", default=(),
                         help="run only cases whose key (rail|force|mu|law|ratio) matches a regex")
     parser.add_argument("--store", type=Path, default=DEFAULT_STORE)
+    parser.add_argument("--touch-anchor", choices=("end", "crossing"), default="end",
+                        help="anchors of nodes that touch during a step (one --store per rule)")
+    parser.add_argument("--ratios", type=float, nargs="*", default=None,
+                        help="elastic-slip ratios of the gamma sequence (default: 0.008 ... 0.0005)")
     args = parser.parse_args(argv)
+    if args.ratios:
+        global RATIOS
+        RATIOS = tuple(args.ratios)
     if args.part != "tables":
-        run_part(args.part, args.store, args.jobs, args.timeout_s, args.skip, args.select)
+        run_part(args.part, args.store, args.jobs, args.timeout_s, args.skip, args.select, args.touch_anchor)
     print_tables(args.store)
 
 
