@@ -227,3 +227,63 @@ def test_threaded_products_and_the_chebyshev_smoother():
     assert error @ K @ error < 0.3 * (exact @ K @ exact)
     with pytest.raises(ValueError, match="positive diagonal"):
         _Chebyshev(-K)
+
+
+@pytest.fixture(scope="module")
+def definite():
+    """The small-strain tangent of a constrained block (positive definite) and a rhs."""
+    system = build_block_system(BlockParams(divisions=(6, 6, 3)))
+    _, K = system.residual_and_tangent(np.zeros(system.n_dofs), 0.0)
+    rhs = np.random.default_rng(2).standard_normal(system.n_dofs)
+    rhs[system.fixed] = 0.0
+    return _constrain(K, system.fixed), rhs, system.coordinates
+
+
+def _indefinite(K, count=3):
+    """K with ``count`` negative diagonal entries on its free DOFs (symmetric, indefinite)."""
+    A = K.tolil(copy=True)
+    free = np.flatnonzero(np.abs(K.diagonal() - K.diagonal().max()) > 0)[:count]
+    for i in free:
+        A[i, i] = -abs(A[i, i]) * 10.0
+    return A.tocsr()
+
+
+def test_contact_solver_reports_an_indefinite_tangent_then_switches(definite):
+    # contact: a non-positive pivot raises (the increment is cut back), INDEFINITE_FAILURES
+    # times in a row; then LDL^T for good, which solves it; a positive definite tangent in
+    # between restarts the count
+    from shoefem.fe.linsolve import INDEFINITE_FAILURES, IndefiniteTangentError
+
+    pytest.importorskip("pypardiso")
+    K, rhs, coordinates = definite
+    A = _indefinite(K)
+    solver = make_linear_solver("auto", n_dofs=K.shape[0], coordinates=coordinates, contact=True)
+    with pytest.raises(IndefiniteTangentError, match="not positive definite"):
+        solver.solve(A, rhs)
+    x = solver.solve(K, rhs)                             # positive definite: Cholesky, count restarts
+    assert np.linalg.norm(K @ x - rhs) < 1e-8 * np.linalg.norm(rhs)
+    assert solver._pardiso.mtype == 2 and solver._pardiso.indefinite_failures == 0
+    for _ in range(INDEFINITE_FAILURES):
+        with pytest.raises(IndefiniteTangentError):
+            solver.solve(A.copy(), rhs)
+    x = solver.solve(A, rhs)
+    assert solver._pardiso.mtype == -2
+    assert np.linalg.norm(A @ x - rhs) < 1e-8 * np.linalg.norm(rhs)
+
+
+def test_solver_without_contact_switches_to_ldlt_at_once(definite):
+    pytest.importorskip("pypardiso")
+    K, rhs, coordinates = definite
+    A = _indefinite(K)
+    solver = make_linear_solver("pardiso", n_dofs=K.shape[0], coordinates=coordinates)
+    x = solver.solve(A, rhs)
+    assert solver._pardiso.mtype == -2
+    assert np.linalg.norm(A @ x - rhs) < 1e-8 * np.linalg.norm(rhs)
+
+
+def test_indefinite_policy_is_checked():
+    from shoefem.fe.linsolve import PardisoSolver
+
+    pytest.importorskip("pypardiso")
+    with pytest.raises(ValueError, match="indefinite must be 'switch' or 'fail', got 'ignore'"):
+        PardisoSolver(indefinite="ignore")

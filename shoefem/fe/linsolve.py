@@ -46,10 +46,18 @@ LINEAR_SOLVERS = ("auto", "pardiso", "pardiso-pcg", "scipy", "amg-cg", "amg-gmre
 LOG = logging.getLogger(__name__)
 AUTO_KRYLOV_DOFS = 150_000
 AUTO_REUSE_DOFS = 20_000
+#: indefinite tangents in a row that ``PardisoSolver(indefinite="fail")`` reports before it
+#: switches to LDL^T for good (the converged state itself is then indefinite)
+INDEFINITE_FAILURES = 2
 
 
 class LinearSolveError(RuntimeError):
     """The linear solver failed (singular matrix, Krylov method did not converge)."""
+
+
+class IndefiniteTangentError(LinearSolveError):
+    """A tangent that should be positive definite is not (``PardisoSolver`` with
+    ``indefinite="fail"``): the load stepping cuts the increment back."""
 
 
 class LinearSolver(Protocol):
@@ -110,11 +118,12 @@ class _Pardiso:
 
     ``symmetric=True`` tries Cholesky (mtype 2) first and falls back for good to the
     symmetric indefinite factorisation (mtype -2) at the first non-positive pivot (a
-    tangent that is not positive definite); ``symmetric=False`` is the real unsymmetric
-    LU (mtype 11).
+    tangent that is not positive definite); with ``indefinite="fail"`` it raises
+    :class:`IndefiniteTangentError` instead, up to ``INDEFINITE_FAILURES`` times in a row
+    (see :class:`PardisoSolver`). ``symmetric=False`` is the real unsymmetric LU (mtype 11).
     """
 
-    def __init__(self, *, symmetric: bool):
+    def __init__(self, *, symmetric: bool, indefinite: str = "switch"):
         _locate_mkl()
         import pypardiso
 
@@ -137,6 +146,10 @@ class _Pardiso:
         self._pattern = None              # (indptr, indices) of the analysed full matrix
         self._ia = self._ja = self._take = self._data = None
         self.analyses = self.factorizations = 0
+        if indefinite not in ("switch", "fail"):
+            raise ValueError(f"indefinite must be 'switch' or 'fail', got {indefinite!r}")
+        self.indefinite = indefinite
+        self.indefinite_failures = 0      # in a row, since the last positive definite tangent
 
     @property
     def mtype(self) -> int:
@@ -205,12 +218,18 @@ class _Pardiso:
         except _PardisoError as error:
             if not (error.code == -4 and self.mtype == 2):
                 raise LinearSolveError(str(error)) from None
+            if self.indefinite == "fail" and self.indefinite_failures < INDEFINITE_FAILURES:
+                self.indefinite_failures += 1
+                raise IndefiniteTangentError("the tangent is not positive definite (a non-positive pivot in "
+                                             "PARDISO's Cholesky)") from None
             LOG.info("tangent not positive definite: PARDISO switches from Cholesky to LDL^T")
             self.release()
             self._binding.mtype = -2
             self.factorize(A)
             return
         self.factorizations += 1
+        if self.mtype == 2:
+            self.indefinite_failures = 0
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
         """Solution with the last factor (forward and back substitution)."""
@@ -230,10 +249,20 @@ class _PardisoError(Exception):
 class PardisoSolver:
     """MKL PARDISO: Cholesky, or LDL^T once a tangent is not positive definite, or with
     ``symmetric=False`` the real unsymmetric LU (mtype 11, the frictional contact tangent);
-    a factorisation per call, the symbolic analysis reused while the pattern is unchanged."""
+    a factorisation per call, the symbolic analysis reused while the pattern is unchanged.
 
-    def __init__(self, *, symmetric: bool = True):
-        self._pardiso = _Pardiso(symmetric=symmetric)
+    ``indefinite="fail"`` (the roller's frictionless contact): a tangent that is not
+    positive definite raises :class:`IndefiniteTangentError`, so that the load stepping
+    cuts the increment back, instead of a Newton step along a direction of negative or
+    near-zero curvature. On the coarse roller such a step moved one tread node by 21 mm
+    (median 87 um) and raised the residual 218-fold at every step length down to 1/32;
+    the increment then failed after 9 iterations (docs/fe.md). After
+    ``INDEFINITE_FAILURES`` failures in a row (an indefinite converged state: the cut-back
+    increment starts there) it factorises by LDL^T for good, as ``"switch"`` does at once.
+    """
+
+    def __init__(self, *, symmetric: bool = True, indefinite: str = "switch"):
+        self._pardiso = _Pardiso(symmetric=symmetric, indefinite=indefinite)
         self._factored = None             # the matrix object of the current factor
         self.keeps_factor = True
         self.name = "pardiso" if symmetric else "pardiso-unsymmetric"
@@ -645,7 +674,7 @@ def make_linear_solver(name: str = "auto", *, n_dofs: int, coordinates: np.ndarr
     if name == "pardiso":
         if not _has_pardiso():
             raise ValueError("linear_solver 'pardiso' needs pypardiso, which is not installed")
-        return PardisoSolver()
+        return PardisoSolver(indefinite="fail" if contact else "switch")
     if name == "pardiso-pcg":
         if not _has_pardiso():
             raise ValueError("linear_solver 'pardiso-pcg' needs pypardiso, which is not installed")
