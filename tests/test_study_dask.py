@@ -240,7 +240,19 @@ def _profiler_enabled():
     return dask.config.get("distributed.worker.profile.enabled")
 
 
-def test_local_cluster_workers_run_without_the_dask_profiler():
+def _trim_threshold():
+    import os
+
+    return os.environ.get("MALLOC_TRIM_THRESHOLD_")
+
+
+def _omp_threads():
+    import os
+
+    return os.environ.get("OMP_NUM_THREADS")
+
+
+def test_local_cluster_workers_run_without_the_dask_profiler_and_trim_threshold():
     """Its 10 ms samples hold the GIL that the FE kernels' short NumPy calls release and take
     back: reproduce --quick's FE phase took 71-76 s with it, 57-61 s without (RESULTS.md)."""
     from shoefem.study.runner import _connect
@@ -248,6 +260,10 @@ def test_local_cluster_workers_run_without_the_dask_profiler():
     client, local = _connect(ClusterSettings(workers=1, host="127.0.0.1"))
     try:
         assert set(client.run(_profiler_enabled).values()) == {False}
+        # nor with Dask's MALLOC_TRIM_THRESHOLD_ = 65536, which made every reuse of a freed
+        # FE array fault its pages in again (12x the page faults of a case run alone)
+        assert set(client.run(_trim_threshold).values()) == {None}
+        assert set(client.run(_omp_threads).values()) == {"1"}      # Dask's other settings stay
     finally:
         client.close()
         local.close()

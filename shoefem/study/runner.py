@@ -221,8 +221,16 @@ def _connect(cluster: ClusterSettings):
 
     # Dask's statistical profiler samples the worker thread every 10 ms holding the GIL,
     # which the FE kernels' many short NumPy calls release and take back: with it on,
-    # reproduce --quick's FE phase took 71-76 s, without it 57-63 s (benchmarks/RESULTS.md)
-    with dask.config.set({"distributed.worker.profile.enabled": False}):
+    # reproduce --quick's FE phase took 71-76 s, without it 57-63 s (benchmarks/RESULTS.md).
+    # Dask also starts its workers with MALLOC_TRIM_THRESHOLD_=65536, so that glibc hands
+    # every freed block over 64 KiB back to the system; an FE solve allocates and frees its
+    # tens-of-MB arrays at every iteration, and each reuse then faults its pages in again:
+    # a coarse roller case took 1.46 M page faults and 3.4 s of system time against 0.12 M
+    # and 0.6 s (8.6 s of user time either way). The workers get glibc's own policy.
+    environ = {name: value for name, value in dask.config.get("distributed.nanny.pre-spawn-environ", {}).items()
+               if name != "MALLOC_TRIM_THRESHOLD_"}
+    with dask.config.set({"distributed.worker.profile.enabled": False,
+                          "distributed.nanny.pre-spawn-environ": environ}):
         local = LocalCluster(n_workers=cluster.local_workers, threads_per_worker=1, processes=True,
                              host=cluster.host, dashboard_address=":0",
                              worker_dashboard_address=None)
