@@ -315,7 +315,7 @@ class SurfaceContact:
         if self.params.touch_anchor == "end":
             # open above the zero-pressure level at the commit: anchored where it is; open on
             # it (e0 = 0): touched at the start, like s = 0 of the crossing rule
-            above = self._touching & (before > 0.0)
+            above = self._open_above()
             anchor = np.where(above[:, None], y, np.where(self._touching[:, None], start, self._anchor))
             return anchor, np.where(above[:, None, None], np.eye(3), 0.0)
         crossed = self._touching & (before > 0.0) & (now < 0.0)
@@ -326,6 +326,10 @@ class SurfaceContact:
                             s[:, None, None] * np.eye(3) + (before / drop**2)[:, None, None]
                             * np.einsum("ni,nj->nij", y - start, kin.projection.normal), 0.0)
         return anchor, d_anchor
+
+    def _open_above(self) -> np.ndarray:
+        """Nodes open at the last commit and above the zero-pressure level there (e0 > 0)."""
+        return self._touching & (self._start_gap_m - self._multiplier / self.eps_n > 0.0)
 
     def _law(self, kin: MasterKinematics, anchors=None, held=True) -> LawState:
         anchor, d_anchor = self._anchors(kin) if anchors is None else anchors
@@ -467,8 +471,7 @@ class SurfaceContact:
         self.committed_result = self.compute_result(u, load_factor)
         point = kin.projection.point_m
         if self.params.touch_anchor == "end":   # touched during the step from above: on the face, same slip
-            anchor = np.where((self._touching & (self._start_gap_m - self._multiplier / self.eps_n > 0.0))[:, None],
-                              point, anchor)
+            anchor = np.where(self._open_above()[:, None], point, anchor)
         if self.friction.mu > 0.0:
             size = np.linalg.norm(law.tangential, axis=1)
             slid = point + (law.cone_slip_m / np.where(size > 0.0, size, 1.0))[:, None] \
