@@ -85,7 +85,8 @@ def test_bad_newton_settings_name_the_field(field, value):
 
 def test_union_pattern_grows_to_the_union_of_its_entries():
     """The growing sparsity pattern (terms' entries merged into the bodies' one) holds
-    exactly the union of every entry seen, and sums the values."""
+    exactly the union of every entry seen, and sums the values; the bodies' element
+    positions follow the entries they point at."""
     import scipy.sparse as sp
 
     from shoefem.fe.system import _UnionPattern
@@ -93,16 +94,21 @@ def test_union_pattern_grows_to_the_union_of_its_entries():
 
     system = build_block_system(BlockParams(divisions=(1, 1, 1), compression_m=1e-3))
     union = _UnionPattern(system.pattern)
+    body_keys = union.keys
     n = system.n_dofs
     rng = np.random.default_rng(3)
     rows, cols = rng.integers(0, n, 40), rng.integers(0, n, 40)
     extra = sp.coo_matrix((np.ones(40), (rows, cols)), shape=(n, n))
-    body = np.zeros(system.pattern.indices.size)
-    matrix = union.assemble(body, [extra])
-    expected = sp.csr_matrix((np.ones(40), (rows, cols)), shape=(n, n))
+    element = rng.standard_normal((1, 24, 24))
+    data = np.zeros(union.nnz)
+    union.scatter(data, 0, slice(0, 1), element)
+    matrix = union.matrix(union.add_terms(data, [extra]))
+    expected = sp.csr_matrix((np.ones(40), (rows, cols)), shape=(n, n)) + system.pattern.assemble([element])
     assert abs(matrix - expected).max() == 0.0
-    keys = np.union1d(union._body_keys, rows.astype(np.int64) * n + cols)
-    np.testing.assert_array_equal(union.keys, keys)
+    np.testing.assert_array_equal(union.keys, np.union1d(body_keys, rows.astype(np.int64) * n + cols))
+    again = np.zeros(union.nnz)                          # grown: the element lands where it did
+    union.scatter(again, 0, slice(0, 1), element)
+    assert abs(union.matrix(again) - system.pattern.assemble([element])).max() == 0.0
 
 
 def test_force_stepper_after_a_failed_force_increment_takes_smaller_load_factor_increments():

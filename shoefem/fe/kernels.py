@@ -48,11 +48,43 @@ FORMULATIONS = ("mixed", "full")
 _CHUNK = 1024   # elements per batch: 1024 beat 4096 by 10-20% (cache), 32x32x16 block
 
 
-def _map_chunks(function, chunks):
+#: Largest count of entries (and position) of an assembled sparsity pattern: positions and
+#: indices are int32 (PARDISO's index type; half the memory of int64 at the study's scale).
+INDEX_LIMIT = 2 ** 31 - 1
+
+
+def check_index_size(count: int, what: str) -> None:
+    """Raise ValueError when ``count`` entries of ``what`` do not fit int32 positions."""
+    if count > INDEX_LIMIT:
+        raise ValueError(f"{what} has {count:,} entries; its int32 positions allow at most {INDEX_LIMIT:,} "
+                         "(a coarser mesh, or a split into bodies solved apart)")
+
+
+_WAVE = 4   # chunks per thread computed before they are consumed (scattered)
+
+
+def _map_chunks(function, chunks, consume=None):
+    """``function(index, chunk)`` for every chunk on :func:`kernel_threads` threads; with
+    ``consume``, ``consume(chunk, result)`` runs in the calling thread, in chunk order, on
+    waves of ``_WAVE * threads`` chunks: ``index % (_WAVE * threads)`` names a buffer that
+    is free again once its chunk was consumed.
+
+    A wave is computed in parallel and then consumed while the threads wait: a scatter by
+    ``np.add.at`` holds the GIL, and overlapping it with the kernels (whose many short
+    numpy calls each need the GIL) stalled them (fine roller: 0.28 s of kernels on two
+    threads became 0.6 s).
+    """
     threads = min(kernel_threads(), len(chunks))
-    if threads == 1:
-        return [function(chunk) for chunk in chunks]
-    return list(thread_pool(threads).map(function, chunks))
+    wave = _WAVE * threads
+    for first in range(0, len(chunks), wave):
+        batch = list(enumerate(chunks[first:first + wave], start=first))
+        if threads == 1:
+            results = [function(index, chunk) for index, chunk in batch]
+        else:
+            results = list(thread_pool(threads).map(lambda job: function(*job), batch))
+        if consume is not None:
+            for (_, chunk), result in zip(batch, results):
+                consume(chunk, result)
 
 
 class InvertedElementError(ArithmeticError):
@@ -120,8 +152,11 @@ def _det_and_inverse(F):
 def deformation_gradient(geometry: HexGeometry, u_nodes: np.ndarray, elements=slice(None)) -> np.ndarray:
     """F = I + grad u at the Gauss points, (E, Q, 3, 3), from nodal displacements (N, 3)."""
     ue = u_nodes[geometry.nodes[elements]]                               # (E, 8, 3)
-    grad_u = np.einsum("eai,eqaj->eqij", ue, geometry.grad[elements])
-    return grad_u + np.eye(3)
+    # grad u = sum_a u_a (x) M_a: one (3 x 8) @ (8 x 3) product per point (a batched matmul
+    # is 4x faster than the equivalent einsum here)
+    grad_u = np.swapaxes(ue, 1, 2)[:, None] @ geometry.grad[elements]
+    grad_u += np.eye(3)
+    return grad_u
 
 
 @dataclass(frozen=True)
@@ -208,21 +243,25 @@ def hyperelastic_element(geometry: HexGeometry, u_nodes: np.ndarray, *, rubber: 
     if not np.all(J > 0.0):
         raise InvertedElementError(f"det F <= 0 in {int(np.sum(np.any(J <= 0.0, axis=1)))} element(s)")
     p, volume = _pressure(J, w, rubber.kappa, formulation)
-    f = M @ np.swapaxes(F, -1, -2)                                      # (E, Q, 8, 3)
-    h = M @ Finv
     n = M.shape[0]
     ch = w * (p * J - a * I1 / 3.0)
-    residual = np.einsum("eq,eqai->eai", w * a, f)
+    # r_ai = sum_q (w P)_ij M_aj with w P = (w a) F + ch F^-T (+ Mooney-Rivlin's b (I1 F - B F)):
+    # f_a = F M_a, h_a = F^-T M_a and g_a = B F M_a written as one stress per point
+    stress = (w * a)[..., None, None] * F
     if rubber.c01 != 0.0:
         b = (2.0 * rubber.c01) * jm23 * jm23
         B = F @ np.swapaxes(F, -1, -2)
         I2 = 0.5 * (I1 * I1 - np.einsum("...ij,...ij->...", B, B))
-        g = f @ B                                                       # (B F M_a)_i
-        residual += np.einsum("eq,eqai->eai", w * b * I1, f) - np.einsum("eq,eqai->eai", w * b, g)
+        stress += (w * b * I1)[..., None, None] * F - (w * b)[..., None, None] * (B @ F)
         ch = ch - (2.0 / 3.0) * w * b * I2
-    residual = (residual + np.einsum("eq,eqai->eai", ch, h)).reshape(n, 24)
+    stress += ch[..., None, None] * np.swapaxes(Finv, -1, -2)
+    residual = (M @ np.swapaxes(stress, -1, -2)).sum(axis=1).reshape(n, 24)
     if not tangent:
         return residual, None
+    f = M @ np.swapaxes(F, -1, -2)                                      # (E, Q, 8, 3)
+    h = M @ Finv
+    if rubber.c01 != 0.0:
+        g = f @ B                                                       # (B F M_a)_i
     Q = M.shape[1]
     cfh = (-2.0 / 3.0) * w * a
     chh = w * ((2.0 / 9.0) * a * I1 + p * J)
@@ -245,6 +284,10 @@ def hyperelastic_element(geometry: HexGeometry, u_nodes: np.ndarray, *, rubber: 
     right_f = cfh[..., None] * h if cff is None else cff[..., None] * f + cfh[..., None] * h
     left = [f, h]
     right = [right_f, cfh[..., None] * f + chh[..., None] * h]
+    if formulation == "mixed":              # + (K / V) g g^T, g = sum_q w J h: one more row
+        gv = np.einsum("eq,eqa->ea", w * J, h)[:, None, :]
+        left.append(gv)
+        right.append((rubber.kappa / volume)[:, None, None] * gv)
     if rubber.c01 != 0.0:                   # + (4/3) b (g h^T + h g^T)
         g = g.reshape(n, Q, 24)
         cgh = (4.0 / 3.0) * wb
@@ -264,9 +307,6 @@ def hyperelastic_element(geometry: HexGeometry, u_nodes: np.ndarray, *, rubber: 
             n, 8, 8, 3, 3).transpose(0, 1, 3, 2, 4)
     K.reshape(n, 8, 3, 8, 3)[...] += swap.reshape(n, 8, 3, 8, 3).transpose(0, 3, 2, 1, 4)
     _add_identity_blocks(K, gram)
-    if formulation == "mixed":
-        gv = np.einsum("eq,eqa->ea", w * J, h)
-        K += (rubber.kappa / volume)[:, None, None] * gv[:, :, None] * gv[:, None, :]
     return residual, K
 
 
@@ -320,21 +360,40 @@ def von_mises(sigma: np.ndarray) -> np.ndarray:
 
 
 def assemble_body(geometry: HexGeometry, u_nodes: np.ndarray, *, formulation: str, tangent: bool,
-                  material=None, mu: float | None = None, kappa: float | None = None, chunk: int = _CHUNK):
+                  material=None, mu: float | None = None, kappa: float | None = None, chunk: int = _CHUNK,
+                  scatter=None):
     """Nodal internal forces (N, 3) and element matrices (E, 24, 24) or None of the rubber
     ``material`` (or the Neo-Hookean one of ``mu``, ``kappa``), computed in chunks of
-    ``chunk`` elements on :func:`kernel_threads` threads."""
+    ``chunk`` elements on :func:`kernel_threads` threads.
+
+    With ``scatter`` (and ``tangent``), ``scatter(elements, matrices)`` receives the element
+    matrices of each chunk (a slice of the elements and an (e, 24, 24) array valid only
+    during the call) in element order, in the calling thread, and no (E, 24, 24) array is
+    kept: None is returned in its place (a summation in element order gives the numbers
+    of the kept matrices scattered at once).
+    """
     rubber = rubber_constants(material, mu=mu, kappa=kappa)
     n = geometry.n_elements
     residual = np.empty((n, 24))
-    matrices = np.empty((n, 24, 24)) if tangent else None
+    keep = tangent and scatter is None
+    matrices = np.empty((n, 24, 24)) if keep else None
+    buffers = None
+    if tangent and not keep:
+        waves = min(_WAVE * kernel_threads(), -(-n // chunk))
+        buffers = [np.empty((min(chunk, n), 24, 24)) for _ in range(waves)]
 
-    def run(part):
-        residual[part] = hyperelastic_element(geometry, u_nodes, rubber=rubber, formulation=formulation,
-                                              tangent=tangent, elements=part,
-                                              out=matrices[part] if tangent else None)[0]
+    def run(index, part):
+        out = None
+        if keep:
+            out = matrices[part]
+        elif tangent:
+            out = buffers[index % len(buffers)][:part.stop - part.start]   # index % wave
+        residual[part], K = hyperelastic_element(geometry, u_nodes, rubber=rubber, formulation=formulation,
+                                                 tangent=tangent, elements=part, out=out)
+        return K
 
-    _map_chunks(run, [slice(start, min(start + chunk, n)) for start in range(0, n, chunk)])
+    _map_chunks(run, [slice(start, min(start + chunk, n)) for start in range(0, n, chunk)],
+                scatter if tangent and not keep else None)
     return scatter_vector(geometry, residual, u_nodes.shape[0]), matrices
 
 
@@ -368,26 +427,37 @@ class BlockPattern:
         rows = np.repeat(nodes, 8, axis=1).ravel().astype(np.int64)
         cols = np.tile(nodes, (1, 8)).ravel().astype(np.int64)
         keys, block = np.unique(rows * n_nodes + cols, return_inverse=True)
+        del rows, cols
         block_row, block_col = keys // n_nodes, keys % n_nodes
         block_ptr = np.concatenate([[0], np.cumsum(np.bincount(block_row, minlength=n_nodes))])
         per_node = np.diff(block_ptr)
         # CSR: row 3A + i holds, for each block (A, B) in order, columns 3B, 3B + 1, 3B + 2
         row_length = np.repeat(3 * per_node, 3)
-        self.indptr = np.concatenate([[0], np.cumsum(row_length)]).astype(np.int64)
+        indptr = np.concatenate([[0], np.cumsum(row_length)])
+        self.nnz = int(indptr[-1])
+        check_index_size(self.nnz, "the sparsity pattern")
+        check_index_size(3 * n_nodes, "the DOF numbering")
+        self.indptr = indptr.astype(np.int32)
         columns = (3 * block_col[:, None] + np.arange(3)).astype(np.int32)       # (n_blocks, 3)
         self.indices = columns.reshape(-1)[self._row_gather(block_ptr, per_node)]
         block = block.reshape(-1, 8, 8)
-        A_node = nodes[:, :, None]                                                 # (E, 8, 1)
-        local = 3 * (block - block_ptr[A_node])                                    # (E, 8, 8)
-        row_start = self.indptr[:-1].reshape(n_nodes, 3)[nodes]                    # (E, 8, 3)
-        position = (row_start[:, :, :, None, None] + local[:, :, None, :, None]
-                    + np.arange(3)[None, None, None, None, :])                     # (E, 8, 3, 8, 3)
+        # position of entry (a i, b k) of each element matrix in the CSR data, int32, built
+        # a slice of elements at a time (no (E, 576) int64 array at the study's scale)
+        position = np.empty(nodes.shape[0] * 576, dtype=np.int32)
+        row_ptr = indptr[:-1].reshape(n_nodes, 3)
+        step = 4096
+        for start in range(0, nodes.shape[0], step):
+            part = slice(start, start + step)
+            local = 3 * (block[part] - block_ptr[nodes[part]][:, :, None])                   # (e, 8, 8)
+            row_start = row_ptr[nodes[part]]                                             # (e, 8, 3)
+            position[576 * start:576 * (start + local.shape[0])] = (
+                row_start[:, :, :, None, None] + local[:, :, None, :, None]
+                + np.arange(3)[None, None, None, None, :]).reshape(-1)                   # (e, 8, 3, 8, 3)
         self._positions, start = [], 0
         for part in element_nodes:
-            self._positions.append(position[start:start + part.shape[0]].reshape(-1))
+            self._positions.append(position[576 * start:576 * (start + part.shape[0])])
             start += part.shape[0]
         self.n_nodes = n_nodes
-        self.nnz = int(self.indptr[-1])
 
     @staticmethod
     def _row_gather(block_ptr, per_node):
@@ -397,10 +467,16 @@ class BlockPattern:
         offsets = np.arange(lengths.sum()) - np.repeat(np.cumsum(lengths) - lengths, lengths)
         return np.repeat(starts, lengths) + offsets
 
+    @property
+    def positions(self) -> list[np.ndarray]:
+        """Per body, the position (int32) in the CSR data of every entry of its element
+        matrices, in the order of ``K.reshape(-1)`` of an (E_b, 24, 24) array."""
+        return self._positions
+
     def assemble(self, element_matrices: list[np.ndarray]) -> sp.csr_matrix:
         """Sum element matrices (one (E_b, 24, 24) array per body, in pattern order)."""
         data = np.zeros(self.nnz)
         for position, K in zip(self._positions, element_matrices):
-            data += np.bincount(position, weights=K.reshape(-1), minlength=self.nnz)
+            np.add.at(data, position, K.reshape(-1))     # in element order; int32 indices as they are
         shape = (3 * self.n_nodes, 3 * self.n_nodes)
         return sp.csr_matrix((data, self.indices, self.indptr), shape=shape)

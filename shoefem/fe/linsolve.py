@@ -364,20 +364,56 @@ def constrain(matrix: sp.spmatrix, fixed: np.ndarray) -> sp.csr_matrix:
     The sparsity pattern is kept (zeros stay stored, no entry is added): a tangent with
     an unchanged pattern keeps PARDISO's symbolic analysis. Every DOF's diagonal entry
     must be in the pattern (it is for element-assembled matrices).
+
+    The positions to zero and the diagonal are found once per pattern and ``fixed`` set
+    (:class:`_ConstrainPlan`); a CSR matrix whose index arrays are read-only (the system's
+    tangents) shares them with its copy, and only its data is copied.
     """
-    K = sp.csr_matrix(matrix, copy=True)
-    if not K.has_sorted_indices:
-        K.sort_indices()
+    K = matrix if sp.isspmatrix_csr(matrix) else sp.csr_matrix(matrix)
     fixed = np.asarray(fixed, dtype=bool)
-    rows = np.repeat(np.arange(K.shape[0]), np.diff(K.indptr))
-    on_diagonal = np.flatnonzero(K.indices == rows)
-    if on_diagonal.size != K.shape[0]:
-        raise ValueError("constrain needs every diagonal entry in the sparsity pattern")
-    diagonal = K.data[on_diagonal]
-    scale = float(np.mean(np.abs(diagonal[~fixed]))) if np.any(~fixed) else 1.0
-    K.data[fixed[rows] | fixed[K.indices]] = 0.0
-    K.data[on_diagonal[fixed]] = scale
-    return K
+    shared = not (K.indices.flags.writeable or K.indptr.flags.writeable)
+    if not shared or not K.has_sorted_indices:
+        K = sp.csr_matrix(K, copy=True)
+        K.sort_indices()
+    plan = _ConstrainPlan.of(K, fixed)
+    data = K.data.copy()
+    diagonal = data[plan.free_diagonal]
+    scale = float(np.mean(np.abs(diagonal))) if diagonal.size else 1.0
+    data[plan.zero] = 0.0
+    data[plan.fixed_diagonal] = scale
+    out = sp.csr_matrix((data, K.indices, K.indptr), shape=K.shape, copy=not shared)
+    out.has_sorted_indices = True
+    return out
+
+
+class _ConstrainPlan:
+    """Where :func:`constrain` writes in the data of one CSR pattern for one ``fixed`` set:
+    the entries in a fixed row or column, the fixed and the free diagonal (int32)."""
+
+    _last: tuple | None = None      # (indptr, indices, fixed, plan) of the last read-only pattern
+
+    def __init__(self, K: sp.csr_matrix, fixed: np.ndarray):
+        rows = np.repeat(np.arange(K.shape[0], dtype=np.int32), np.diff(K.indptr))
+        on_diagonal = np.flatnonzero(K.indices == rows)
+        if on_diagonal.size != K.shape[0]:
+            raise ValueError("constrain needs every diagonal entry in the sparsity pattern")
+        index = np.int32 if K.nnz < 2 ** 31 else np.int64
+        self.zero = np.flatnonzero(fixed[rows] | fixed[K.indices]).astype(index)
+        self.fixed_diagonal = on_diagonal[fixed].astype(index)
+        self.free_diagonal = on_diagonal[~fixed].astype(index)
+
+    @classmethod
+    def of(cls, K: sp.csr_matrix, fixed: np.ndarray) -> "_ConstrainPlan":
+        """The plan of ``K``'s pattern, reused while the (read-only) index arrays and ``fixed``
+        are the same objects and values as last time."""
+        last = cls._last
+        if (last is not None and last[0] is K.indptr and last[1] is K.indices
+                and np.array_equal(last[2], fixed)):
+            return last[3]
+        plan = cls(K, fixed)
+        if not (K.indices.flags.writeable or K.indptr.flags.writeable):
+            cls._last = (K.indptr, K.indices, fixed.copy(), plan)
+        return plan
 
 
 def rigid_body_modes(coordinates: np.ndarray) -> np.ndarray:

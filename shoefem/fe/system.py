@@ -229,11 +229,15 @@ class MechanicalSystem:
         """Prescribed displacements of all DOFs at ``load_factor`` (zero where free), m."""
         return load_factor * self._prescribed
 
-    def internal_force(self, u: np.ndarray, *, tangent: bool = False):
-        """Sum of the bodies' internal forces (n_dofs,), N, and the element matrices if asked."""
+    def internal_force(self, u: np.ndarray, *, tangent: bool = False, scatter=None):
+        """Sum of the bodies' internal forces (n_dofs,), N, and the element matrices if asked.
+
+        With ``scatter`` (and ``tangent``), ``scatter(body_index, elements, matrices)``
+        receives every body's element matrices chunk by chunk in element order (see
+        :func:`shoefem.fe.kernels.assemble_body`) and the returned list holds None."""
         force = np.empty((self.n_nodes, 3))
         matrices = []
-        for body in self.bodies:
+        for index, body in enumerate(self.bodies):
             geometry, start = self.geometry[body.name], self.node_offset[body.name]
             part = slice(start, start + body.mesh.nvertices)
             u_nodes = u.reshape(-1, 3)[part]
@@ -241,10 +245,16 @@ class MechanicalSystem:
                 K = self._linear[body.name]
                 element_u = u_nodes[geometry.nodes].reshape(-1, 24)
                 force[part] = scatter_vector(geometry, np.einsum("eab,eb->ea", K, element_u), u_nodes.shape[0])
+                if tangent and scatter is not None:
+                    scatter(index, slice(0, K.shape[0]), K)
+                    K = None
             else:
                 material = body.material
-                force[part], K = assemble_body(geometry, u_nodes, material=material,
-                                               formulation=body.formulation, tangent=tangent)
+                body_scatter = None
+                if tangent and scatter is not None:
+                    body_scatter = lambda elements, K, index=index: scatter(index, elements, K)  # noqa: E731
+                force[part], K = assemble_body(geometry, u_nodes, material=material, formulation=body.formulation,
+                                               tangent=tangent, scatter=body_scatter)
             matrices.append(K)
         return force.ravel(), matrices
 
@@ -276,11 +286,13 @@ class MechanicalSystem:
         The terms' Jacobians are added into a sparsity pattern that only ever grows (the
         bodies' pattern united with every term entry seen so far), so successive tangents
         share one pattern and a direct solver keeps its symbolic analysis."""
-        f_int, matrices = self.internal_force(u, tangent=True)
-        data = self.pattern.assemble(matrices).data
+        union = self._union
+        data = np.zeros(union.nnz)
+        f_int, _ = self.internal_force(u, tangent=True,
+                                       scatter=lambda body, elements, K: union.scatter(data, body, elements, K))
         contributions = [term.evaluate(u, load_factor) for term in self.terms]
         R = f_int + sum((r for r, _ in contributions), np.zeros(self.n_dofs)) - load_factor * self.external_force
-        K = self._union.assemble(data, [sp.coo_matrix(dr) for _, dr in contributions])
+        K = union.matrix(union.add_terms(data, [sp.coo_matrix(dr) for _, dr in contributions]))
         return (R, K, contributions) if parts else (R, K)
 
     def load_rate(self, u: np.ndarray, load_factor: float, tangent, parts) -> np.ndarray:
@@ -326,41 +338,99 @@ def _norm(vector) -> float:
 
 class _UnionPattern:
     """The bodies' CSR pattern united with the entries of the terms' Jacobians seen so
-    far; a term entry outside it grows it once (sorted keys row * n + column)."""
+    far; a term entry outside it grows it once.
+
+    The pattern is held as int32 ``indptr`` and ``indices`` (read-only, shared by every
+    tangent) and, per body, the int32 position in its data of every entry of the body's
+    element matrices: the kernels' matrices are added straight into the final data array,
+    in element order (docs/fe.md, "Assembly"). No int64 keys are kept: a term's entries
+    are looked up row by row, and the keys row * n + column exist only while the pattern
+    grows.
+    """
 
     def __init__(self, pattern):
         self.n = 3 * pattern.n_nodes
-        rows = np.repeat(np.arange(self.n, dtype=np.int64), np.diff(pattern.indptr))
-        self._body_keys = rows * self.n + pattern.indices
-        self._set(self._body_keys)
+        self.positions = list(pattern.positions)        # shared with the bodies' pattern until it grows
+        self._set(pattern.indptr, pattern.indices)
 
-    def _set(self, keys):
-        self.keys = keys
-        self.indices = (keys % self.n).astype(np.int32)
-        self.indptr = np.searchsorted(keys, np.arange(self.n + 1, dtype=np.int64) * self.n).astype(np.int64)
-        self._body_position = np.searchsorted(keys, self._body_keys)
+    def _set(self, indptr, indices):
+        self.indptr = np.asarray(indptr, dtype=np.int32)
+        self.indices = np.asarray(indices, dtype=np.int32)
+        self.indptr.flags.writeable = self.indices.flags.writeable = False
+
+    @property
+    def nnz(self) -> int:
+        return int(self.indptr[-1])
+
+    @property
+    def keys(self) -> np.ndarray:
+        """Sorted keys row * n + column (int64) of the pattern's entries (a new array)."""
+        rows = np.repeat(np.arange(self.n, dtype=np.int64), np.diff(self.indptr))
+        return rows * self.n + self.indices
+
+    def locate(self, rows, cols) -> np.ndarray:
+        """Positions (int64) in the data of the entries (rows, cols); -1 where absent."""
+        rows, cols = np.asarray(rows, dtype=np.int64).ravel(), np.asarray(cols, dtype=np.int64).ravel()
+        if rows.size == 0:
+            return np.zeros(0, dtype=np.int64)
+        touched = np.unique(rows)
+        start = self.indptr[touched].astype(np.int64)
+        length = self.indptr[touched + 1] - start
+        segment = np.repeat(start - np.cumsum(length) + length, length) + np.arange(length.sum())
+        local = np.repeat(np.arange(touched.size, dtype=np.int64), length) * self.n + self.indices[segment]
+        wanted = np.searchsorted(touched, rows) * self.n + cols
+        if local.size == 0:
+            return np.full(rows.size, -1, dtype=np.int64)
+        at = np.minimum(np.searchsorted(local, wanted), local.size - 1)
+        return np.where(local[at] == wanted, segment[at], -1)
 
     def seed(self, rows, cols) -> None:
         """Add the entries (rows, cols) to the pattern (once, before assembling)."""
-        keys = np.unique(np.asarray(rows, dtype=np.int64) * self.n + np.asarray(cols, dtype=np.int64))
-        self._set(np.union1d(self.keys, keys))
+        rows, cols = np.asarray(rows, dtype=np.int64).ravel(), np.asarray(cols, dtype=np.int64).ravel()
+        missing = self.locate(rows, cols) < 0
+        if missing.any():
+            self._grow(rows[missing], cols[missing])
 
-    def assemble(self, body_data, extra) -> sp.csr_matrix:
-        data = np.zeros(self.keys.size)
-        data[self._body_position] = body_data
+    def _grow(self, rows, cols) -> np.ndarray:
+        """Insert the absent entries (rows, cols); returns the new position of every old one."""
+        from shoefem.fe.kernels import check_index_size
+
+        added = np.unique(rows * self.n + cols)                       # few, sorted
+        old = self.keys                                               # sorted
+        check_index_size(old.size + added.size, "the tangent's sparsity pattern")
+        moved = (np.arange(old.size) + np.searchsorted(added, old)).astype(np.int32)
+        keys = np.insert(old, np.searchsorted(old, added), added)
+        del old
+        self._set(np.searchsorted(keys, np.arange(self.n + 1, dtype=np.int64) * self.n), keys % self.n)
+        self.positions = [moved[position] for position in self.positions]
+        return moved
+
+    def scatter(self, data, body: int, elements: slice, matrices) -> None:
+        """Add the element matrices (e, 24, 24) of ``elements`` of body ``body`` into ``data``."""
+        np.add.at(data, self.positions[body][576 * elements.start:576 * elements.stop], matrices.reshape(-1))
+
+    def add_terms(self, data, extra) -> np.ndarray:
+        """``data`` plus the terms' Jacobians ``extra`` (COO), the pattern grown first where
+        they have entries outside it (then a new, longer data array is returned)."""
         for matrix in extra:
             if matrix.nnz == 0:
                 continue
-            keys = matrix.row.astype(np.int64) * self.n + matrix.col
-            position = np.searchsorted(self.keys, keys)
-            inside = position < self.keys.size
-            inside[inside] = self.keys[position[inside]] == keys[inside]
-            if not inside.all():
-                old_keys = self.keys
-                added = np.unique(keys[~inside])          # few, sorted; the old keys are sorted
-                self._set(np.insert(old_keys, np.searchsorted(old_keys, added), added))
-                grown = np.zeros(self.keys.size)
-                grown[np.searchsorted(self.keys, old_keys)] = data
-                data, position = grown, np.searchsorted(self.keys, keys)
-            data += np.bincount(position, weights=matrix.data, minlength=self.keys.size)
-        return sp.csr_matrix((data, self.indices, self.indptr), shape=(self.n, self.n))
+            position = self.locate(matrix.row, matrix.col)
+            if np.any(position < 0):
+                missing = position < 0
+                moved = self._grow(matrix.row[missing].astype(np.int64), matrix.col[missing].astype(np.int64))
+                grown = np.zeros(self.nnz)
+                grown[moved] = data
+                data, position = grown, self.locate(matrix.row, matrix.col)
+            # the term's duplicates summed first (from zero, in their order), then added
+            unique, inverse = np.unique(position, return_inverse=True)
+            data[unique] += np.bincount(inverse.ravel(), weights=matrix.data)
+        return data
+
+    def matrix(self, data) -> sp.csr_matrix:
+        """The CSR matrix of ``data`` on this pattern (sorted, no duplicates; the index arrays
+        are the pattern's own, read-only)."""
+        K = sp.csr_matrix((data, self.indices, self.indptr), shape=(self.n, self.n), copy=False)
+        K.has_sorted_indices = True
+        K.has_canonical_format = True
+        return K
