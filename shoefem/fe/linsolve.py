@@ -104,9 +104,10 @@ class _Pardiso:
     of a factorisation of the 32 x 32 x 16 block's tangent) and re-convert, copy and hash
     the matrix at every call. Here a new pattern is analysed once (phase 11): the 1-based
     ``int32`` index arrays of the factorised part (the upper triangle of a symmetric
-    matrix) and the positions of its entries in the full CSR data are kept, and every
-    later matrix with the same pattern costs one gather and a numerical factorisation
-    (phase 22).
+    matrix) and a mask of its entries in the full CSR data are kept, and every later
+    matrix with the same pattern costs one gather and a numerical factorisation (phase
+    22). Read-only index arrays (the system's tangents share theirs) are compared by
+    identity, not by value.
 
     ``symmetric=True`` tries Cholesky (mtype 2) first and falls back for good to the
     symmetric indefinite factorisation (mtype -2) at the first non-positive pivot (a
@@ -177,12 +178,16 @@ class _Pardiso:
 
     def _analyse(self, A: sp.csr_matrix) -> None:
         self.release()
-        rows = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr))
-        take = np.flatnonzero(A.indices >= rows) if self.symmetric else np.arange(A.nnz)
+        rows = np.repeat(np.arange(A.shape[0], dtype=np.int32), np.diff(A.indptr))
+        # the factorised part as a mask on the data (1 byte an entry, no index conversion)
+        take = A.indices >= rows if self.symmetric else slice(None)
         counts = np.bincount(rows[take], minlength=A.shape[0])
+        del rows
         if np.any(counts == 0):
             raise LinearSolveError("the tangent has an empty row (singular)")
-        self._pattern = (A.indptr.copy(), A.indices.copy())
+        # read-only index arrays (the system's tangents) cannot change: kept, not copied
+        frozen = not (A.indptr.flags.writeable or A.indices.flags.writeable)
+        self._pattern = (A.indptr, A.indices) if frozen else (A.indptr.copy(), A.indices.copy())
         self._take = take
         self._ia = np.concatenate([[1], 1 + np.cumsum(counts)]).astype(np.int32)
         self._ja = (A.indices[take] + 1).astype(np.int32)
@@ -190,14 +195,20 @@ class _Pardiso:
         self._call(11, np.zeros(A.shape[0]))
         self.analyses += 1
 
+    def _same_pattern(self, A: sp.csr_matrix) -> bool:
+        if self._pattern is None:
+            return False
+        indptr, indices = self._pattern
+        if _same_frozen(indptr, A.indptr) and _same_frozen(indices, A.indices):
+            return True
+        return np.array_equal(indptr, A.indptr) and np.array_equal(indices, A.indices)
+
     def factorize(self, matrix: sp.csr_matrix) -> None:
         """Numerical factorisation of ``matrix`` (analysed first if its pattern is new)."""
         A = matrix.tocsr()
         if not A.has_sorted_indices:
             A = A.sorted_indices()
-        same = (self._pattern is not None and np.array_equal(self._pattern[0], A.indptr)
-                and np.array_equal(self._pattern[1], A.indices))
-        if not same:
+        if not self._same_pattern(A):
             self._analyse(A)
         self._data = np.ascontiguousarray(A.data[self._take], dtype=np.float64)
         try:
@@ -386,6 +397,15 @@ def constrain(matrix: sp.spmatrix, fixed: np.ndarray) -> sp.csr_matrix:
     return out
 
 
+def _same_frozen(kept: np.ndarray, array: np.ndarray) -> bool:
+    """Whether ``array`` is (a view of all of) the read-only array ``kept``: the same memory,
+    shape and type, neither writeable. ``kept`` is held by the caller, so its memory cannot
+    be reused by another array; SciPy's constructors return views of the arrays passed."""
+    return (not kept.flags.writeable and not array.flags.writeable and kept.shape == array.shape
+            and kept.dtype == array.dtype and kept.ctypes.data == array.ctypes.data
+            and kept.strides == array.strides)
+
+
 class _ConstrainPlan:
     """Where :func:`constrain` writes in the data of one CSR pattern for one ``fixed`` set:
     the entries in a fixed row or column, the fixed and the free diagonal (int32)."""
@@ -407,7 +427,7 @@ class _ConstrainPlan:
         """The plan of ``K``'s pattern, reused while the (read-only) index arrays and ``fixed``
         are the same objects and values as last time."""
         last = cls._last
-        if (last is not None and last[0] is K.indptr and last[1] is K.indices
+        if (last is not None and _same_frozen(last[0], K.indptr) and _same_frozen(last[1], K.indices)
                 and np.array_equal(last[2], fixed)):
             return last[3]
         plan = cls(K, fixed)

@@ -1,0 +1,119 @@
+"""The roller's tangent assembly at each mesh preset: time per tangent (assembly,
+``constrain`` and PARDISO's data gather, as the Newton engine runs them before a
+factorisation), per residual (a line-search trial), and the peak resident memory of the
+model plus its tangents.
+
+Each preset runs in its own process (its peak memory is its own): reference roller, rigid
+flat rail, study rubber, mixed formulation. The state is the unloaded lining with the rail
+pushed ``--approach-m`` into it (the contact term is active on the penetrated tread
+nodes): the element kernels cost the same at every state, and no factorisation is made
+(PARDISO's analysis and factor are its own memory, not the assembly's).
+
+    python benchmarks/bench_assembly.py [--presets coarse fine] [--study] [--repeat 5]
+        [--out benchmarks/out/assembly]
+
+Prints, per preset: DOFs, stored entries of the tangent, model build time, the median
+and best time of ``repeat`` tangents and residuals, and the peak RSS after the build and
+at the end.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _peak_gb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024 ** 2
+
+
+def run_one(preset: str, repeat: int, approach_m: float) -> dict:
+    """Build the preset's roller and time its tangents and residuals in this process."""
+    import numpy as np
+
+    from shoefem.fe.contact import ContactParams
+    from shoefem.fe.geometry import LiningParams, MeshSettings, RailParams, build_lining_mesh
+    from shoefem.fe.linsolve import _Pardiso, constrain
+    from shoefem.fe.materials import get_material
+    from shoefem.fe.roller import build_roller_model
+    from shoefem.threads import kernel_threads, serial_openblas
+
+    start = time.perf_counter()
+    lining = LiningParams()
+    mesh = build_lining_mesh(lining, MeshSettings.preset(preset))
+    model = build_roller_model(mesh, None, lining=lining, rail=RailParams(), material=get_material("study-rubber"),
+                               contact=ContactParams())
+    system = model.system
+    built_s, built_gb = time.perf_counter() - start, _peak_gb()
+    u = np.zeros(system.n_dofs)
+    gather = _Pardiso(symmetric=True)
+    gather._call = lambda phase, rhs: None      # the data path of factorize(), without MKL's phases
+    tangent_s, residual_s = [], []
+    with serial_openblas():                     # as in the engine's solves
+        for _ in range(repeat):
+            begin = time.perf_counter()
+            R, K = system.residual_and_tangent(u, approach_m)
+            gather.factorize(constrain(K, system.fixed))
+            tangent_s.append(time.perf_counter() - begin)
+            entries = K.nnz
+            del K
+        for _ in range(repeat):
+            begin = time.perf_counter()
+            system.residual(u, approach_m, with_scale=True)
+            residual_s.append(time.perf_counter() - begin)
+    active = int(np.count_nonzero(model.contact.compute_result(u, approach_m).pressure_pa > 0.0))
+    return {
+        "preset": preset, "lining_hexahedra": int(mesh.nelements), "dofs": int(system.n_dofs),
+        "tangent_entries": int(entries), "contact_nodes_pressed": active,
+        "kernel_threads": kernel_threads(), "build_s": round(built_s, 2),
+        "tangent_median_s": round(float(np.median(tangent_s)), 4), "tangent_best_s": round(min(tangent_s), 4),
+        "residual_median_s": round(float(np.median(residual_s)), 4), "residual_best_s": round(min(residual_s), 4),
+        "peak_rss_after_build_gb": round(built_gb, 3), "peak_rss_gb": round(_peak_gb(), 3),
+        "repeat": repeat, "load_average": os.getloadavg(),
+    }
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--presets", nargs="+", default=["coarse", "fine"])
+    parser.add_argument("--study", action="store_true", help="also the study preset (524,799 DOFs, ~4 GB)")
+    parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--approach-m", type=float, default=3e-4)
+    parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "out" / "assembly")
+    parser.add_argument("--one", help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.one:
+        print(json.dumps(run_one(args.one, args.repeat, args.approach_m)))
+        return 0
+    presets = list(args.presets) + (["study"] if args.study and "study" not in args.presets else [])
+    args.out.mkdir(parents=True, exist_ok=True)
+    print(f"{'preset':8s} {'DOFs':>9s} {'entries':>11s} {'build':>7s} {'tangent':>16s} {'residual':>16s} "
+          f"{'peak RSS':>9s}")
+    for preset in presets:
+        done = subprocess.run([sys.executable, __file__, "--one", preset, "--repeat", str(args.repeat),
+                               "--approach-m", repr(args.approach_m)],
+                              capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(ROOT)})
+        if done.returncode != 0:
+            print(done.stderr, file=sys.stderr)
+            return done.returncode
+        record = json.loads(done.stdout.strip().splitlines()[-1])
+        (args.out / f"{preset}.json").write_text(json.dumps(record, indent=1))
+        print(f"{preset:8s} {record['dofs']:9,d} {record['tangent_entries']:11,d} {record['build_s']:6.1f}s "
+              f"{record['tangent_median_s']:7.3f}s ({record['tangent_best_s']:.3f}) "
+              f"{record['residual_median_s']:7.3f}s ({record['residual_best_s']:.3f}) "
+              f"{record['peak_rss_gb']:7.2f}GB", flush=True)
+    print(f"(median and best of {args.repeat}; tangent = residual_and_tangent + constrain + PARDISO's data gather; "
+          f"load average {os.getloadavg()[0]:.1f})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
