@@ -6,8 +6,10 @@ model plus its tangents.
 Each preset runs in its own process (its peak memory is its own): reference roller, rigid
 flat rail, study rubber, mixed formulation. The state is the unloaded lining with the rail
 pushed ``--approach-m`` into it (the contact term is active on the penetrated tread
-nodes): the element kernels cost the same at every state, and no factorisation is made
-(PARDISO's analysis and factor are its own memory, not the assembly's).
+nodes): the element kernels cost the same at every state. No factorisation is made
+(PARDISO's analysis and factor are its own memory, not the assembly's): the gather is
+``_Pardiso.factorize`` with MKL's phases left out. As in the engine, the last tangent
+and its constrained copy are still held while the next one is assembled.
 
     python benchmarks/bench_assembly.py [--presets coarse fine] [--study] [--repeat 5]
         [--out benchmarks/out/assembly]
@@ -58,13 +60,16 @@ def run_one(preset: str, repeat: int, approach_m: float) -> dict:
     gather._call = lambda phase, rhs: None      # the data path of factorize(), without MKL's phases
     tangent_s, residual_s = [], []
     with serial_openblas():                     # as in the engine's solves
+        previous = None                         # the engine holds the last K and its constrained copy
         for _ in range(repeat):
             begin = time.perf_counter()
             R, K = system.residual_and_tangent(u, approach_m)
-            gather.factorize(constrain(K, system.fixed))
+            constrained = constrain(K, system.fixed)
+            gather.factorize(constrained)
             tangent_s.append(time.perf_counter() - begin)
-            entries = K.nnz
-            del K
+            previous = (K, constrained)
+        entries = previous[0].nnz
+        del previous, K, constrained
         for _ in range(repeat):
             begin = time.perf_counter()
             system.residual(u, approach_m, with_scale=True)

@@ -37,6 +37,7 @@ Element matrices are scattered into a block (3x3) sparsity pattern computed once
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 import numpy as np
@@ -58,6 +59,37 @@ def check_index_size(count: int, what: str) -> None:
     if count > INDEX_LIMIT:
         raise ValueError(f"{what} has {count:,} entries; its int32 positions allow at most {INDEX_LIMIT:,} "
                          "(a coarser mesh, or a split into bodies solved apart)")
+
+
+class ArrayPool:
+    """Float arrays handed out again once no one else holds them, so that the large
+    arrays of every tangent (its data, its constrained copy) land in memory that is
+    already mapped.
+
+    Writing 320 MB (the study preset's tangent data) into fresh memory took 0.1-1.0 s here
+    (page faults, and the kernel's compaction for the huge pages NumPy asks for) against
+    0.03 s into memory written before. An array is free when the pool's reference is the
+    only one left (a view, e.g. a SciPy matrix's, holds its base); at most ``keep``
+    arrays are held, so the pool keeps alive at most ``keep`` arrays no one uses.
+    """
+
+    def __init__(self, keep: int = 2):
+        self.keep = keep
+        self._arrays: list[np.ndarray] = []
+
+    def take(self, size: int, *, zero: bool) -> np.ndarray:
+        """A float64 array of ``size`` entries (zeros if ``zero``, else arbitrary values)."""
+        for index in range(len(self._arrays)):
+            # references: the pool's list and getrefcount's argument -> free
+            if self._arrays[index].size == size and sys.getrefcount(self._arrays[index]) == 2:
+                array = self._arrays[index]
+                if zero:
+                    array.fill(0.0)
+                return array
+        array = np.zeros(size) if zero else np.empty(size)
+        self._arrays = [kept for kept in self._arrays if kept.size == size][-(self.keep - 1):] + [array] \
+            if self.keep > 1 else [array]
+        return array
 
 
 _WAVE = 4   # chunks per thread computed before they are consumed (scattered)

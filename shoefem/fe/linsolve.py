@@ -208,9 +208,14 @@ class _Pardiso:
         A = matrix.tocsr()
         if not A.has_sorted_indices:
             A = A.sorted_indices()
+        if A.dtype != np.float64:
+            A = A.astype(np.float64)
         if not self._same_pattern(A):
             self._analyse(A)
-        self._data = np.ascontiguousarray(A.data[self._take], dtype=np.float64)
+        elif isinstance(self._take, slice):
+            np.copyto(self._data, A.data)             # in place: no fresh pages per tangent
+        else:
+            np.compress(self._take, A.data, out=self._data)
         try:
             self._call(22, np.zeros(A.shape[0]))
         except _PardisoError as error:
@@ -387,7 +392,11 @@ def constrain(matrix: sp.spmatrix, fixed: np.ndarray) -> sp.csr_matrix:
         K = sp.csr_matrix(K, copy=True)
         K.sort_indices()
     plan = _ConstrainPlan.of(K, fixed)
-    data = K.data.copy()
+    if shared:
+        data = plan.pool.take(K.nnz, zero=False)
+        np.copyto(data, K.data)
+    else:
+        data = K.data.copy()
     diagonal = data[plan.free_diagonal]
     scale = float(np.mean(np.abs(diagonal))) if diagonal.size else 1.0
     data[plan.zero] = 0.0
@@ -421,6 +430,9 @@ class _ConstrainPlan:
         self.zero = np.flatnonzero(fixed[rows] | fixed[K.indices]).astype(index)
         self.fixed_diagonal = on_diagonal[fixed].astype(index)
         self.free_diagonal = on_diagonal[~fixed].astype(index)
+        from shoefem.fe.kernels import ArrayPool
+
+        self.pool = ArrayPool(keep=2)   # the constrained copies' data, reused once dropped
 
     @classmethod
     def of(cls, K: sp.csr_matrix, fixed: np.ndarray) -> "_ConstrainPlan":

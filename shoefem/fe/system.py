@@ -24,7 +24,7 @@ from typing import Callable, Protocol, Sequence
 import numpy as np
 import scipy.sparse as sp
 
-from shoefem.fe.kernels import (FORMULATIONS, BlockPattern, assemble_body, build_hex_geometry,
+from shoefem.fe.kernels import (FORMULATIONS, ArrayPool, BlockPattern, assemble_body, build_hex_geometry,
                              linear_elastic_element, scatter_vector)
 from shoefem.fe.materials import LinearElastic, NeoHookean
 from shoefem.validation import check_finite
@@ -287,7 +287,7 @@ class MechanicalSystem:
         bodies' pattern united with every term entry seen so far), so successive tangents
         share one pattern and a direct solver keeps its symbolic analysis."""
         union = self._union
-        data = np.zeros(union.nnz)
+        data = union.pool.take(union.nnz, zero=True)
         f_int, _ = self.internal_force(u, tangent=True,
                                        scatter=lambda body, elements, K: union.scatter(data, body, elements, K))
         contributions = [term.evaluate(u, load_factor) for term in self.terms]
@@ -351,6 +351,7 @@ class _UnionPattern:
     def __init__(self, pattern):
         self.n = 3 * pattern.n_nodes
         self.positions = list(pattern.positions)        # shared with the bodies' pattern until it grows
+        self.pool = ArrayPool(keep=2)                   # the tangents' data arrays, reused once dropped
         self._set(pattern.indptr, pattern.indices)
 
     def _set(self, indptr, indices):
