@@ -104,9 +104,9 @@ class _Pardiso:
     of a factorisation of the 32 x 32 x 16 block's tangent) and re-convert, copy and hash
     the matrix at every call. Here a new pattern is analysed once (phase 11): the 1-based
     ``int32`` index arrays of the factorised part (the upper triangle of a symmetric
-    matrix) and a mask of its entries in the full CSR data are kept, and every later
-    matrix with the same pattern costs one gather and a numerical factorisation (phase
-    22). Read-only index arrays (the system's tangents share theirs) are compared by
+    matrix) and the positions of its entries in the full CSR data are kept, and every
+    later matrix with the same pattern costs one gather (into the same array) and a
+    numerical factorisation (phase 22). Read-only index arrays (the system's tangents share theirs) are compared by
     identity, not by value.
 
     ``symmetric=True`` tries Cholesky (mtype 2) first and falls back for good to the
@@ -179,8 +179,8 @@ class _Pardiso:
     def _analyse(self, A: sp.csr_matrix) -> None:
         self.release()
         rows = np.repeat(np.arange(A.shape[0], dtype=np.int32), np.diff(A.indptr))
-        # the factorised part as a mask on the data (1 byte an entry, no index conversion)
-        take = A.indices >= rows if self.symmetric else slice(None)
+        # positions of the factorised part in the data (intp: np.take converts no index)
+        take = np.flatnonzero(A.indices >= rows) if self.symmetric else slice(None)
         counts = np.bincount(rows[take], minlength=A.shape[0])
         del rows
         if np.any(counts == 0):
@@ -214,8 +214,8 @@ class _Pardiso:
             self._analyse(A)
         elif isinstance(self._take, slice):
             np.copyto(self._data, A.data)             # in place: no fresh pages per tangent
-        else:
-            np.compress(self._take, A.data, out=self._data)
+        else:   # in place; "clip" spares take's temporary copy (the positions are in range)
+            np.take(A.data, self._take, out=self._data, mode="clip")
         try:
             self._call(22, np.zeros(A.shape[0]))
         except _PardisoError as error:
