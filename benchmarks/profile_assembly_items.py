@@ -66,12 +66,12 @@ def main(argv=None) -> int:
             _, matrices = system.internal_force(u, tangent=True)
 
             def scatter():
-                data = np.zeros(union.nnz)
+                data = union.pool.take(union.nnz, zero=True)      # as residual_and_tangent
                 for body, K_body in enumerate(matrices):
                     union.scatter(data, body, slice(0, K_body.shape[0]), K_body)
                 return data
 
-            items["scatter into the union data (np.add.at, int32)"] = _median(scatter, repeat)
+            items["scatter into the union data (pool, np.add.at, int32)"] = _median(scatter, repeat)
             data = scatter()
             coo = [sp.coo_matrix(dr) for _, dr in terms]
             items["terms' entries + CSR matrix"] = _median(lambda: union.matrix(union.add_terms(data.copy(), coo)),

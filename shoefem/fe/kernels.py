@@ -58,7 +58,7 @@ def check_index_size(count: int, what: str) -> None:
     """Raise ValueError when ``count`` entries of ``what`` do not fit int32 positions."""
     if count > INDEX_LIMIT:
         raise ValueError(f"{what} has {count:,} entries; its int32 positions allow at most {INDEX_LIMIT:,} "
-                         "(a coarser mesh, or a split into bodies solved apart)")
+                         "(use a coarser mesh)")
 
 
 class ArrayPool:
@@ -74,6 +74,8 @@ class ArrayPool:
     """
 
     def __init__(self, keep: int = 2):
+        if keep < 1:
+            raise ValueError(f"keep must be at least 1, got {keep!r}")
         self.keep = keep
         self._arrays: list[np.ndarray] = []
 
@@ -87,8 +89,7 @@ class ArrayPool:
                     array.fill(0.0)
                 return array
         array = np.zeros(size) if zero else np.empty(size)
-        self._arrays = [kept for kept in self._arrays if kept.size == size][-(self.keep - 1):] + [array] \
-            if self.keep > 1 else [array]
+        self._arrays = ([kept for kept in self._arrays if kept.size == size] + [array])[-self.keep:]
         return array
 
 
@@ -103,8 +104,8 @@ def _map_chunks(function, chunks, consume=None):
 
     A wave is computed in parallel and then consumed while the threads wait: a scatter by
     ``np.add.at`` holds the GIL, and overlapping it with the kernels (whose many short
-    numpy calls each need the GIL) stalled them (fine roller: 0.28 s of kernels on two
-    threads became 0.6 s).
+    numpy calls each need the GIL) stalled them: in a trial on the fine roller under load,
+    0.28-0.34 s of kernels on two threads took 0.56-0.67 s with the scatter alongside.
     """
     threads = min(kernel_threads(), len(chunks))
     wave = _WAVE * threads

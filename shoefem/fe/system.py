@@ -403,7 +403,7 @@ class _UnionPattern:
         keys = np.insert(old, np.searchsorted(old, added), added)
         del old
         self._set(np.searchsorted(keys, np.arange(self.n + 1, dtype=np.int64) * self.n), keys % self.n)
-        self.positions = [moved[position] for position in self.positions]
+        self.positions = [_remapped(moved, position) for position in self.positions]
         return moved
 
     def scatter(self, data, body: int, elements: slice, matrices) -> None:
@@ -435,3 +435,12 @@ class _UnionPattern:
         K.has_sorted_indices = True
         K.has_canonical_format = True
         return K
+
+
+def _remapped(moved: np.ndarray, positions: np.ndarray, step: int = 1 << 22) -> np.ndarray:
+    """``moved[positions]`` (int32) a slice at a time: the index conversion to intp stays
+    a slice long instead of the length of all the element entries."""
+    out = np.empty_like(positions)
+    for start in range(0, positions.size, step):
+        out[start:start + step] = moved[positions[start:start + step]]
+    return out
