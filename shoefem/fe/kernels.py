@@ -38,6 +38,7 @@ Element matrices are scattered into a block (3x3) sparsity pattern computed once
 from __future__ import annotations
 
 import sys
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -78,18 +79,22 @@ class ArrayPool:
             raise ValueError(f"keep must be at least 1, got {keep!r}")
         self.keep = keep
         self._arrays: list[np.ndarray] = []
+        self._lock = threading.Lock()
 
     def take(self, size: int, *, zero: bool) -> np.ndarray:
         """A float64 array of ``size`` entries (zeros if ``zero``, else arbitrary values)."""
-        for index in range(len(self._arrays)):
-            # references: the pool's list and getrefcount's argument -> free
-            if self._arrays[index].size == size and sys.getrefcount(self._arrays[index]) == 2:
-                array = self._arrays[index]
-                if zero:
-                    array.fill(0.0)
-                return array
-        array = np.zeros(size) if zero else np.empty(size)
-        self._arrays = ([kept for kept in self._arrays if kept.size == size] + [array])[-self.keep:]
+        with self._lock:                    # two threads must not both find one array free
+            array = None
+            for index in range(len(self._arrays)):
+                # references: the pool's list and getrefcount's argument -> free
+                if self._arrays[index].size == size and sys.getrefcount(self._arrays[index]) == 2:
+                    array = self._arrays[index]
+                    break
+            if array is None:
+                array = np.empty(size)
+                self._arrays = ([kept for kept in self._arrays if kept.size == size] + [array])[-self.keep:]
+        if zero:
+            array.fill(0.0)
         return array
 
 
