@@ -243,3 +243,17 @@ def test_successive_tangents_are_independent_objects():
         constrain(K, system.fixed)
     np.testing.assert_array_equal(first.data, kept)
     np.testing.assert_array_equal(constrained.data, kept_constrained)
+
+
+def test_a_system_survives_pickling_with_its_tangent():
+    """A pickled system (e.g. sent to a worker) assembles the same tangent."""
+    import pickle
+
+    system = _system()
+    u = _state(system)
+    _, K = system.residual_and_tangent(u)
+    copy = pickle.loads(pickle.dumps(system))
+    assert not copy._union.indices.flags.writeable
+    _, again = copy.residual_and_tangent(u)
+    np.testing.assert_array_equal(again.data, K.data)
+    np.testing.assert_array_equal(constrain(again, copy.fixed).data, constrain(K, system.fixed).data)

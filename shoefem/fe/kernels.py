@@ -81,6 +81,12 @@ class ArrayPool:
         self._arrays: list[np.ndarray] = []
         self._lock = threading.Lock()
 
+    def __getstate__(self):                 # picklable (a system sent to a worker): empty
+        return {"keep": self.keep}
+
+    def __setstate__(self, state):
+        self.__init__(state["keep"])
+
     def take(self, size: int, *, zero: bool) -> np.ndarray:
         """A float64 array of ``size`` entries (zeros if ``zero``, else arbitrary values)."""
         with self._lock:                    # two threads must not both find one array free

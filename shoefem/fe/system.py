@@ -354,6 +354,10 @@ class _UnionPattern:
         self.pool = ArrayPool(keep=2)                   # the tangents' data arrays, reused once dropped
         self._set(pattern.indptr, pattern.indices)
 
+    def __setstate__(self, state):          # unpickled arrays come back writeable: freeze again
+        self.__dict__.update(state)
+        self._set(self.indptr, self.indices)
+
     def _set(self, indptr, indices):
         self.indptr = np.asarray(indptr, dtype=np.int32)
         self.indices = np.asarray(indices, dtype=np.int32)
