@@ -113,8 +113,9 @@ class _Pardiso:
     the matrix at every call. Here a new pattern is analysed once (phase 11): the 1-based
     ``int32`` index arrays of the factorised part (the upper triangle of a symmetric
     matrix) and the positions of its entries in the full CSR data are kept, and every
-    later matrix with the same pattern costs one gather and a numerical factorisation
-    (phase 22).
+    later matrix with the same pattern costs one gather (into the same array) and a
+    numerical factorisation (phase 22). Read-only index arrays (the system's tangents share theirs) are compared by
+    identity, not by value.
 
     ``symmetric=True`` tries Cholesky (mtype 2) first and falls back for good to the
     symmetric indefinite factorisation (mtype -2) at the first non-positive pivot (a
@@ -190,12 +191,16 @@ class _Pardiso:
 
     def _analyse(self, A: sp.csr_matrix) -> None:
         self.release()
-        rows = np.repeat(np.arange(A.shape[0]), np.diff(A.indptr))
-        take = np.flatnonzero(A.indices >= rows) if self.symmetric else np.arange(A.nnz)
+        rows = np.repeat(np.arange(A.shape[0], dtype=np.int32), np.diff(A.indptr))
+        # positions of the factorised part in the data (intp: np.take converts no index)
+        take = np.flatnonzero(A.indices >= rows) if self.symmetric else slice(None)
         counts = np.bincount(rows[take], minlength=A.shape[0])
+        del rows
         if np.any(counts == 0):
             raise LinearSolveError("the tangent has an empty row (singular)")
-        self._pattern = (A.indptr.copy(), A.indices.copy())
+        # read-only index arrays (the system's tangents) cannot change: kept, not copied
+        frozen = not (A.indptr.flags.writeable or A.indices.flags.writeable)
+        self._pattern = (A.indptr, A.indices) if frozen else (A.indptr.copy(), A.indices.copy())
         self._take = take
         self._ia = np.concatenate([[1], 1 + np.cumsum(counts)]).astype(np.int32)
         self._ja = (A.indices[take] + 1).astype(np.int32)
@@ -203,16 +208,27 @@ class _Pardiso:
         self._call(11, np.zeros(A.shape[0]))
         self.analyses += 1
 
+    def _same_pattern(self, A: sp.csr_matrix) -> bool:
+        if self._pattern is None:
+            return False
+        indptr, indices = self._pattern
+        if _same_frozen(indptr, A.indptr) and _same_frozen(indices, A.indices):
+            return True
+        return np.array_equal(indptr, A.indptr) and np.array_equal(indices, A.indices)
+
     def factorize(self, matrix: sp.csr_matrix) -> None:
         """Numerical factorisation of ``matrix`` (analysed first if its pattern is new)."""
         A = matrix.tocsr()
         if not A.has_sorted_indices:
             A = A.sorted_indices()
-        same = (self._pattern is not None and np.array_equal(self._pattern[0], A.indptr)
-                and np.array_equal(self._pattern[1], A.indices))
-        if not same:
+        if A.dtype != np.float64:
+            A = A.astype(np.float64)
+        if not self._same_pattern(A):
             self._analyse(A)
-        self._data = np.ascontiguousarray(A.data[self._take], dtype=np.float64)
+        elif isinstance(self._take, slice):
+            np.copyto(self._data, A.data)             # in place: no fresh pages per tangent
+        else:   # in place; "clip" spares take's temporary copy (the positions are in range)
+            np.take(A.data, self._take, out=self._data, mode="clip")
         try:
             self._call(22, np.zeros(A.shape[0]))
         except _PardisoError as error:
@@ -393,20 +409,72 @@ def constrain(matrix: sp.spmatrix, fixed: np.ndarray) -> sp.csr_matrix:
     The sparsity pattern is kept (zeros stay stored, no entry is added): a tangent with
     an unchanged pattern keeps PARDISO's symbolic analysis. Every DOF's diagonal entry
     must be in the pattern (it is for element-assembled matrices).
+
+    The positions to zero and the diagonal are found once per pattern and ``fixed`` set
+    (:class:`_ConstrainPlan`); a CSR matrix whose index arrays are read-only (the system's
+    tangents) shares them with its copy, and only its data is copied.
     """
-    K = sp.csr_matrix(matrix, copy=True)
-    if not K.has_sorted_indices:
-        K.sort_indices()
+    K = matrix if sp.isspmatrix_csr(matrix) else sp.csr_matrix(matrix)
     fixed = np.asarray(fixed, dtype=bool)
-    rows = np.repeat(np.arange(K.shape[0]), np.diff(K.indptr))
-    on_diagonal = np.flatnonzero(K.indices == rows)
-    if on_diagonal.size != K.shape[0]:
-        raise ValueError("constrain needs every diagonal entry in the sparsity pattern")
-    diagonal = K.data[on_diagonal]
-    scale = float(np.mean(np.abs(diagonal[~fixed]))) if np.any(~fixed) else 1.0
-    K.data[fixed[rows] | fixed[K.indices]] = 0.0
-    K.data[on_diagonal[fixed]] = scale
-    return K
+    shared = not (K.indices.flags.writeable or K.indptr.flags.writeable)
+    if not shared or not K.has_sorted_indices:
+        K = sp.csr_matrix(K, copy=True)
+        K.sort_indices()
+    plan = _ConstrainPlan.of(K, fixed)
+    if shared:
+        data = plan.pool.take(K.nnz, zero=False)
+        np.copyto(data, K.data)
+    else:
+        data = K.data.copy()
+    diagonal = data[plan.free_diagonal]
+    scale = float(np.mean(np.abs(diagonal))) if diagonal.size else 1.0
+    data[plan.zero] = 0.0
+    data[plan.fixed_diagonal] = scale
+    out = sp.csr_matrix((data, K.indices, K.indptr), shape=K.shape, copy=not shared)
+    out.has_sorted_indices = True
+    return out
+
+
+def _same_frozen(kept: np.ndarray, array: np.ndarray) -> bool:
+    """Whether ``array`` is (a view of all of) the read-only array ``kept``: the same memory,
+    shape and type, neither writeable. ``kept`` is held by the caller, so its memory cannot
+    be reused by another array; SciPy's constructors return views of the arrays passed."""
+    return (not kept.flags.writeable and not array.flags.writeable and kept.shape == array.shape
+            and kept.dtype == array.dtype and kept.ctypes.data == array.ctypes.data
+            and kept.strides == array.strides)
+
+
+class _ConstrainPlan:
+    """Where :func:`constrain` writes in the data of one CSR pattern for one ``fixed`` set:
+    the entries in a fixed row or column, the fixed and the free diagonal (int32)."""
+
+    _last: tuple | None = None      # (indptr, indices, fixed, plan) of the last read-only pattern
+
+    def __init__(self, K: sp.csr_matrix, fixed: np.ndarray):
+        rows = np.repeat(np.arange(K.shape[0], dtype=np.int32), np.diff(K.indptr))
+        on_diagonal = np.flatnonzero(K.indices == rows)
+        if on_diagonal.size != K.shape[0]:
+            raise ValueError("constrain needs every diagonal entry in the sparsity pattern")
+        index = np.int32 if K.nnz < 2 ** 31 else np.int64
+        self.zero = np.flatnonzero(fixed[rows] | fixed[K.indices]).astype(index)
+        self.fixed_diagonal = on_diagonal[fixed].astype(index)
+        self.free_diagonal = on_diagonal[~fixed].astype(index)
+        from shoefem.fe.kernels import ArrayPool
+
+        self.pool = ArrayPool(keep=2)   # the constrained copies' data, reused once dropped
+
+    @classmethod
+    def of(cls, K: sp.csr_matrix, fixed: np.ndarray) -> "_ConstrainPlan":
+        """The plan of ``K``'s pattern, reused while the (read-only) index arrays and ``fixed``
+        are the same objects and values as last time."""
+        last = cls._last
+        if (last is not None and _same_frozen(last[0], K.indptr) and _same_frozen(last[1], K.indices)
+                and np.array_equal(last[2], fixed)):
+            return last[3]
+        plan = cls(K, fixed)
+        if not (K.indices.flags.writeable or K.indptr.flags.writeable):
+            cls._last = (K.indptr, K.indices, fixed.copy(), plan)
+        return plan
 
 
 def rigid_body_modes(coordinates: np.ndarray) -> np.ndarray:
