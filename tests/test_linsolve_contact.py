@@ -1,5 +1,6 @@
 """The linear solver of contact tangents: PARDISO at every size, with its inputs set
-(no iterative refinement of an accurate Cholesky solve)."""
+(no iterative refinement of an accurate Cholesky solve), reporting an indefinite tangent
+so that the increment is cut back."""
 
 import numpy as np
 import pytest
@@ -47,3 +48,53 @@ def test_pardiso_uses_its_inputs_and_does_not_refine_an_accurate_solve(stiffness
     assert iparm[13] == 0                # iparm(14): no perturbed pivot
     assert solver._pardiso.mtype == (2 if symmetric else 11)
     assert np.linalg.norm(K @ x - rhs) < 1e-12 * np.linalg.norm(rhs)
+
+
+def _indefinite(K, count=3):
+    """K with ``count`` negative diagonal entries on its free DOFs (symmetric, indefinite)."""
+    A = K.tolil(copy=True)
+    free = np.flatnonzero(np.abs(K.diagonal() - K.diagonal().max()) > 0)[:count]
+    for i in free:
+        A[i, i] = -abs(A[i, i]) * 10.0
+    return A.tocsr()
+
+
+def test_contact_solver_reports_an_indefinite_tangent_then_switches(stiffness):
+    # contact: a non-positive pivot raises (the increment is cut back), INDEFINITE_FAILURES
+    # times in a row; then LDL^T for good, which solves it; a positive definite tangent in
+    # between restarts the count
+    from shoefem.fe.linsolve import INDEFINITE_FAILURES, IndefiniteTangentError
+
+    pytest.importorskip("pypardiso")
+    K, rhs, coordinates = stiffness
+    A = _indefinite(K)
+    solver = make_linear_solver("auto", n_dofs=K.shape[0], coordinates=coordinates, contact=True)
+    with pytest.raises(IndefiniteTangentError, match="not positive definite"):
+        solver.solve(A, rhs)
+    x = solver.solve(K, rhs)                             # positive definite: Cholesky, count restarts
+    assert np.linalg.norm(K @ x - rhs) < 1e-8 * np.linalg.norm(rhs)
+    assert solver._pardiso.mtype == 2 and solver._pardiso.indefinite_failures == 0
+    for _ in range(INDEFINITE_FAILURES):
+        with pytest.raises(IndefiniteTangentError):
+            solver.solve(A.copy(), rhs)
+    x = solver.solve(A, rhs)
+    assert solver._pardiso.mtype == -2
+    assert np.linalg.norm(A @ x - rhs) < 1e-8 * np.linalg.norm(rhs)
+
+
+def test_solver_without_contact_switches_to_ldlt_at_once(stiffness):
+    pytest.importorskip("pypardiso")
+    K, rhs, coordinates = stiffness
+    A = _indefinite(K)
+    solver = make_linear_solver("pardiso", n_dofs=K.shape[0], coordinates=coordinates)
+    x = solver.solve(A, rhs)
+    assert solver._pardiso.mtype == -2
+    assert np.linalg.norm(A @ x - rhs) < 1e-8 * np.linalg.norm(rhs)
+
+
+def test_indefinite_policy_is_checked():
+    from shoefem.fe.linsolve import PardisoSolver
+
+    pytest.importorskip("pypardiso")
+    with pytest.raises(ValueError, match="indefinite must be 'switch' or 'fail', got 'ignore'"):
+        PardisoSolver(indefinite="ignore")
