@@ -699,7 +699,9 @@ def make_linear_solver(name: str = "auto", *, n_dofs: int, coordinates: np.ndarr
     of the previous Newton iteration's tangent needed 120-210 iterations to 1e-10, and
     AMG-CG 109 iterations to 1e-3 and 883 to 1e-8 at 0.28 s each, against 3 s for a
     factorisation; at the study preset (524,799) a factorisation took 49 s and 4.3 GB
-    (docs/fe.md, benchmarks/RESULTS.md).
+    (docs/fe.md, benchmarks/RESULTS.md). With ``contact`` PARDISO reports an indefinite
+    tangent (:class:`IndefiniteTangentError`, the increment is cut back) instead of
+    switching to LDL^T at once.
 
     ``symmetric=False`` (frictional contact) asks for a solver of unsymmetric matrices:
     ``auto`` gives PARDISO's unsymmetric LU (SuperLU without pypardiso) up to
