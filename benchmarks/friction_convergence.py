@@ -8,8 +8,11 @@ convergence of the 50 N approach in the elastic slip gamma.
     ... [--touch-anchor end|crossing] [--ratios 0.001 0.0005 ...]
 
 ``--touch-anchor`` runs the cases with that rule for the anchors of nodes that touch during
-a step (``ContactParams.touch_anchor``); every record says which rule it was run with, so
-keep one ``--store`` per rule. ``--ratios`` replaces the halving sequence of ``gamma``.
+a step (``ContactParams.touch_anchor``, default "end"); every record says which rule it was
+run with (records without one are "crossing", the rule before 15 Dec), and a store holds one
+rule only: the default store is ``data/friction_convergence_end.json`` for "end" and
+``data/friction_convergence.json`` (the earlier figures) for "crossing". ``--ratios``
+replaces the halving sequence of ``gamma``.
 
 Every case is ``shoefem.fe.roller.run_roller`` on ``MeshSettings.preset("coarse")``, study
 rubber, force control (``approach_m`` 4 mm, 10 nominal steps, as ``reproduce``), rigid or
@@ -33,7 +36,18 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 MUS = (0.2, 0.4, 0.6)
 RATIOS = (0.008, 0.004, 0.002, 0.001, 0.0005)
-DEFAULT_STORE = Path(__file__).resolve().parent / "data" / "friction_convergence.json"
+DEFAULT_STORE = {"crossing": Path(__file__).resolve().parent / "data" / "friction_convergence.json",
+                 "end": Path(__file__).resolve().parent / "data" / "friction_convergence_end.json"}
+
+
+def load_store(path: Path, anchor: str) -> dict:
+    """The records of ``path`` ({} if absent); refuses a store of another anchor rule."""
+    store = json.loads(path.read_text()) if path.exists() else {}
+    other = sorted({record.get("touch_anchor", "crossing") for record in store.values()} - {anchor})
+    if other:
+        raise SystemExit(f"{path} holds cases run with touch_anchor {', '.join(other)}; "
+                         f"use another --store for touch_anchor {anchor}")
+    return store
 
 
 def case_key(rail, force_n, mu, law, ratio, path="adaptive"):
@@ -119,7 +133,7 @@ def run_part(part, store_path, jobs, timeout_s, skip, select, anchor="end"):
 
     from shoefem.fe.contact import ContactParams
 
-    store = json.loads(store_path.read_text()) if store_path.exists() else {}
+    store = load_store(store_path, anchor)
     todo = [spec for spec in _specs(part, ContactParams().elastic_slip_ratio)
             if case_key(*spec) not in store and not any(word in case_key(*spec) for word in skip)
             and (not select or any(re.fullmatch(pattern, case_key(*spec)) for pattern in select))]
@@ -151,12 +165,12 @@ def _cell(record, free=None):
     return text + (" FAILED" if record["error"] else "")
 
 
-def print_tables(store_path):
+def print_tables(store_path, anchor="end"):
     from shoefem.fe.contact import ContactParams
 
-    store = json.loads(store_path.read_text())
+    store = load_store(store_path, anchor)
     ratio = ContactParams().elastic_slip_ratio
-    print(f"Newton iterations / load steps / cutbacks (elastic-slip ratio {ratio:g})")
+    print(f"Newton iterations / load steps / cutbacks (elastic-slip ratio {ratio:g}, touch_anchor {anchor})")
     print("(x: iterations relative to the frictionless run)")
     print(f"{'rail':6s} {'F (N)':>6s} {'mu':>4s} {'elastic-slip':>22s} {'penalty':>22s}"
           f" {'frictionless':>14s}")
@@ -210,7 +224,8 @@ def main(argv=None):
                         help="skip cases whose key contains a word")
     parser.add_argument("--select", nargs="*", default=(),
                         help="run only cases whose key (rail|force|mu|law|ratio) matches a regex")
-    parser.add_argument("--store", type=Path, default=DEFAULT_STORE)
+    parser.add_argument("--store", type=Path, default=None,
+                        help="JSON store of the cases (default: one per --touch-anchor in benchmarks/data)")
     parser.add_argument("--touch-anchor", choices=("end", "crossing"), default="end",
                         help="anchors of nodes that touch during a step (one --store per rule)")
     parser.add_argument("--ratios", type=float, nargs="*", default=None,
@@ -219,9 +234,10 @@ def main(argv=None):
     if args.ratios:
         global RATIOS
         RATIOS = tuple(args.ratios)
+    store = args.store or DEFAULT_STORE[args.touch_anchor]
     if args.part != "tables":
-        run_part(args.part, args.store, args.jobs, args.timeout_s, args.skip, args.select, args.touch_anchor)
-    print_tables(args.store)
+        run_part(args.part, store, args.jobs, args.timeout_s, args.skip, args.select, args.touch_anchor)
+    print_tables(store, args.touch_anchor)
 
 
 if __name__ == "__main__":
