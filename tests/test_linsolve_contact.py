@@ -51,10 +51,10 @@ def test_pardiso_uses_its_inputs_and_does_not_refine_an_accurate_solve(stiffness
 
 
 def _indefinite(K, count=3):
-    """K with ``count`` negative diagonal entries on its free DOFs (symmetric, indefinite)."""
+    """K with ``count`` diagonal entries, spread over the rows, replaced by -10 times their
+    size: then e_i^T A e_i < 0, so A (symmetric) is indefinite."""
     A = K.tolil(copy=True)
-    free = np.flatnonzero(np.abs(K.diagonal() - K.diagonal().max()) > 0)[:count]
-    for i in free:
+    for i in np.linspace(0, K.shape[0] - 1, count).astype(int):
         A[i, i] = -abs(A[i, i]) * 10.0
     return A.tocsr()
 

@@ -310,14 +310,14 @@ class SurfaceContact:
         crossing of the path from there to ``y`` with the zero-pressure level
         ("crossing"; module docstring)."""
         y, start = kin.y_m, self._start_m
-        offset = self._multiplier / self.eps_n
-        before, now = self._start_gap_m - offset, kin.projection.gap_m - offset
         if self.params.touch_anchor == "end":
             # open above the zero-pressure level at the commit: anchored where it is; open on
             # it (e0 = 0): touched at the start, like s = 0 of the crossing rule
             above = self._open_above()
             anchor = np.where(above[:, None], y, np.where(self._touching[:, None], start, self._anchor))
             return anchor, np.where(above[:, None, None], np.eye(3), 0.0)
+        offset = self._multiplier / self.eps_n
+        before, now = self._start_gap_m - offset, kin.projection.gap_m - offset
         crossed = self._touching & (before > 0.0) & (now < 0.0)
         drop = np.where(crossed, before - now, 1.0)
         s = np.where(crossed, before / drop, 0.0)

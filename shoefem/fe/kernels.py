@@ -119,7 +119,7 @@ def _map_chunks(function, chunks, consume=None):
     0.28-0.34 s of kernels on two threads took 0.56-0.67 s with the scatter alongside.
     """
     threads = min(kernel_threads(), len(chunks))
-    wave = _WAVE * threads
+    wave = _WAVE * threads if consume is not None else max(len(chunks), 1)   # nothing to consume: one wave
     for first in range(0, len(chunks), wave):
         batch = list(enumerate(chunks[first:first + wave], start=first))
         if threads == 1:
