@@ -29,7 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 TARGET_S = {"coarse": 8.0, "medium": 30.0, "fine": 60.0, "study": 600.0}
 
 
-def run_one(preset: str, rail: str, out: Path, linear_solver: str) -> dict:
+def run_one(preset: str, rail: str, out: Path, linear_solver: str, symmetry: str = "auto") -> dict:
     """Solve one preset in this process and write its JSON and curve CSV."""
     from shoefem.fe.contact import ContactParams
     from shoefem.fe.geometry import LiningParams, MeshSettings, RailParams, build_lining_mesh, build_rail_mesh
@@ -47,7 +47,7 @@ def run_one(preset: str, rail: str, out: Path, linear_solver: str) -> dict:
                                material=get_material("study-rubber"), contact=ContactParams())
     built = time.perf_counter()
     result = solve_roller(model, LoadSteps(control="force", force_n=50.0, approach_m=2e-3, steps=8),
-                          SolverSettings(linear_solver=linear_solver), progress="lines")
+                          SolverSettings(linear_solver=linear_solver, symmetry=symmetry), progress="lines")
     solved = time.perf_counter()
     record = {
         "preset": preset, "rail": rail, "lining_hexahedra": int(lining_mesh.nelements),
@@ -110,13 +110,15 @@ def main(argv=None) -> int:
     parser.add_argument("--presets", nargs="+", default=["coarse", "fine", "study"])
     parser.add_argument("--rail", choices=("rigid", "steel"), default="rigid")
     parser.add_argument("--linear-solver", default="auto")
+    parser.add_argument("--symmetry", choices=("auto", "none"), default="auto",
+                        help="none: solve the whole model's unknowns (auto: the symmetric quarter's)")
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "out" / "roller_scale")
     parser.add_argument("--plot-only", action="store_true",
                         help="no solve: plot the curves of --presets already in --out")
     parser.add_argument("--one", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.one:
-        run_one(args.one, args.rail, args.out, args.linear_solver)
+        run_one(args.one, args.rail, args.out, args.linear_solver, args.symmetry)
         return 0
     if args.plot_only:
         records = [json.loads((args.out / f"{preset}_{args.rail}.json").read_text()) for preset in args.presets]
@@ -126,7 +128,7 @@ def main(argv=None) -> int:
     records = []
     for preset in args.presets:
         subprocess.run([sys.executable, __file__, "--one", preset, "--rail", args.rail, "--out", str(args.out),
-                        "--linear-solver", args.linear_solver], check=True, cwd=ROOT)
+                        "--linear-solver", args.linear_solver, "--symmetry", args.symmetry], check=True, cwd=ROOT)
         record = json.loads((args.out / f"{preset}_{args.rail}.json").read_text())
         records.append(record)
         print(f"{preset:7s} {record['lining_hexahedra']:7d} hexes {record['dofs']:8d} DOFs  solve "

@@ -67,6 +67,7 @@ import numpy as np
 from shoefem.fe.kernels import InvertedElementError
 from shoefem.fe.linsolve import LINEAR_SOLVERS
 from shoefem.fe.linsolve import constrain as _constrain
+from shoefem.fe.symmetry import SYMMETRY_MODES
 from shoefem.validation import check_min_int, check_range
 
 LOG = logging.getLogger(__name__)
@@ -107,6 +108,10 @@ class SolverSettings:
                                        iteration cut the residual by this factor or more
                                        (with amg-cg only for a last iteration);
                                        0 assembles a tangent at every iteration
+    symmetry                  "auto"   "auto" solves the linear systems on the symmetric
+                                       unknowns when the model is mirror-symmetric (the
+                                       roller on a flat or concave rail: a quarter of
+                                       them; shoefem.fe.symmetry), "none" on all of them
     ========================  =======  ===================================================
     """
 
@@ -121,6 +126,7 @@ class SolverSettings:
     predictor: str = "auto"
     predictor_order: int = 2
     tangent_reuse_ratio: float = 0.05
+    symmetry: str = "auto"
 
     def __post_init__(self):
         check_min_int("max_iterations", self.max_iterations, 1)
@@ -132,6 +138,8 @@ class SolverSettings:
         check_range("tangent_reuse_ratio", self.tangent_reuse_ratio, 0.0, 1.0, high_open=True)
         if self.predictor not in PREDICTORS:
             raise ValueError(f"predictor must be one of {', '.join(PREDICTORS)}, got {self.predictor!r}")
+        if self.symmetry not in SYMMETRY_MODES:
+            raise ValueError(f"symmetry must be one of {', '.join(SYMMETRY_MODES)}, got {self.symmetry!r}")
         if self.linear_solver not in LINEAR_SOLVERS:
             raise ValueError(f"linear_solver must be one of {', '.join(LINEAR_SOLVERS)}, got {self.linear_solver!r}")
 

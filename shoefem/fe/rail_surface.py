@@ -83,6 +83,11 @@ class PlaneSurface:
         if self.normal[2] <= 0.0:
             raise ValueError(f"the rail face must look up (+z), got normal {self.normal!r}")
 
+    @property
+    def mirror_axes(self) -> tuple[int, ...]:
+        """The planes x = 0 (0) and y = 0 (1) that mirror the face onto itself."""
+        return tuple(axis for axis in (0, 1) if self.normal[axis] == 0.0)
+
     def project(self, y: np.ndarray) -> SurfaceProjection:
         """Closest points of ``y`` (n, 3), m."""
         y = np.atleast_2d(y)
@@ -108,6 +113,12 @@ class CylinderSurface:
         check_finite("axis_x_m", self.axis_x_m)
         check_finite("axis_z_m", self.axis_z_m)
         check_positive("radius_m", self.radius_m)
+
+    @property
+    def mirror_axes(self) -> tuple[int, ...]:
+        """The planes x = 0 (0, when the axis lies in it) and y = 0 (1) that mirror the face
+        onto itself."""
+        return (0, 1) if self.axis_x_m == 0.0 else (1,)
 
     def project(self, y: np.ndarray) -> SurfaceProjection:
         """Closest points of ``y`` (n, 3), m."""

@@ -114,6 +114,9 @@ def build_roller_model(lining_mesh, rail_mesh, *, lining: LiningParams, rail: Ra
                           youngs_modulus_pa=material.youngs_modulus_pa, n_dofs=system.n_dofs)
     system.add_term(term)
     system.force_floor_n = material.youngs_modulus_pa * float(slaves.size_m.min()) ** 2
+    # the lining is symmetric about x = 0 and y = 0 and the rail block about both; the face's
+    # shape decides which planes the whole problem keeps (the engine checks the meshes)
+    system.mirror_axes = surface.mirror_axes
     return RollerModel(system, term, rail_mesh is None)
 
 

@@ -57,6 +57,7 @@ from shoefem.fe.linsolve import LinearSolveError, make_linear_solver
 from shoefem.threads import serial_openblas
 from shoefem.fe.newton import (Diverged, ForceConstraint, IterationLog, SolverSettings, make_context, predict,
                             solve_equilibrium)
+from shoefem.fe.symmetry import MirrorSolver, NotSymmetric, mirror_reduction
 from shoefem.fe.system import MechanicalSystem, ResidualTerm  # noqa: F401  (ResidualTerm re-exported)
 from shoefem.validation import check_min_int, check_positive, check_range
 
@@ -395,13 +396,24 @@ def solve_system(system: MechanicalSystem, settings: SolverSettings = SolverSett
     """
     if load.control == "force" and controlled is None:
         raise ValueError("force control needs the controlled force: controlled=(term, weights)")
-    linear = make_linear_solver(settings.linear_solver, n_dofs=system.n_dofs, coordinates=system.coordinates,
+    # AMG takes its near-null space from the whole model's nodes: it solves the whole model
+    mirror = None if settings.linear_solver.startswith("amg") else mirror_reduction(system, settings.symmetry)
+    linear = make_linear_solver(settings.linear_solver, n_dofs=system.n_dofs if mirror is None else mirror.n_reduced,
+                                coordinates=system.coordinates if mirror is None else None,
                                 krylov_rtol=settings.krylov_rtol, symmetric=symmetric,
                                 contact=any(hasattr(term, "signature") for term in system.terms))
+    if mirror is not None:
+        linear = MirrorSolver(linear, mirror)
     run = _Run(system, settings, load, linear, check_positive("end", end), controlled, measure, on_commit,
                progress)
     stepper = run.stepper
     try:
+        if mirror is not None:
+            try:   # assemble one element of each mirror orbit (unfolded in the finally below)
+                system.fold(mirror)
+            except NotSymmetric as error:
+                LOG.info("the whole model is assembled (%s); its linear systems are still solved on the "
+                         "symmetric unknowns", error)
         while True:
             logged = len(run.log.records)
             try:
@@ -435,6 +447,7 @@ def solve_system(system: MechanicalSystem, settings: SolverSettings = SolverSett
                                  f"(load factor {end:g}); target force_n = {load.force_n!r} N")
     finally:
         run.bar.close()
+        system.unfold()
     return run.result()
 
 
@@ -458,6 +471,9 @@ def _result(steps, totals, linear, clock, log):
              "held_iterations": log.held, "wrong_releases": log.released,
              # iterations of increments that were not committed (failed, or past the target)
              "discarded_iterations": totals["discarded"]}
+    if isinstance(linear, MirrorSolver):
+        stats["mirror_planes"] = linear.symmetry.name
+        stats["solved_dofs"] = linear.symmetry.n_reduced
     if hasattr(linear, "iterations"):
         stats["krylov_iterations"] = list(linear.iterations)
     return SolveResult(steps=list(steps), newton_iterations=totals["iterations"], cutbacks=totals["cutbacks"],

@@ -24,8 +24,8 @@ from typing import Callable, Protocol, Sequence
 import numpy as np
 import scipy.sparse as sp
 
-from shoefem.fe.kernels import (FORMULATIONS, ArrayPool, BlockPattern, assemble_body, build_hex_geometry,
-                             linear_elastic_element, scatter_vector)
+from shoefem.fe.kernels import (FORMULATIONS, ArrayPool, BlockPattern, HexGeometry, assemble_body,
+                             build_hex_geometry, linear_elastic_element, scatter_vector)
 from shoefem.fe.materials import LinearElastic, NeoHookean
 from shoefem.validation import check_finite
 
@@ -177,9 +177,71 @@ class MechanicalSystem:
             self._prescribed[all_dofs] = np.concatenate(values)
         self.external_force = np.zeros(self.n_dofs)
         self.force_floor_n = 0.0   # Newton's test is absolute below this force (see shoefem.fe.newton)
+        #: planes x_i = 0 (i in this tuple) about which the whole problem, terms included, is
+        #: mirror-symmetric, declared by whoever builds the system; the engine checks the meshes,
+        #: supports and loads and solves the symmetric unknowns only (shoefem.fe.symmetry)
+        self.mirror_axes: tuple[int, ...] = ()
+        self._fold = None          # the MirrorSymmetry the assembly is folded by (fold())
+        self._whole = None         # the whole model's geometry, patterns and linear elements while folded
+        self._folds: dict = {}     # folded layouts built so far, by symmetry
         self._union = _UnionPattern(self.pattern)
         for term in terms:
             self.add_term(term)
+
+    @property
+    def folded(self):
+        """The :class:`~shoefem.fe.symmetry.MirrorSymmetry` the assembly is folded by, or None."""
+        return self._fold
+
+    def fold(self, symmetry) -> None:
+        """Assemble one element of each mirror orbit of ``symmetry``, its volume weighted
+        by the orbit's size, until :meth:`unfold` (docs/fe.md, "Mirror symmetry").
+
+        For a symmetric ``u`` the residual is then the whole model's (the internal forces
+        are the mean of the mirror images of the folded ones), and the tangent K is
+        one whose reduction P^T K P is the whole model's: only a solve on the symmetric
+        unknowns (the engine's :class:`~shoefem.fe.symmetry.MirrorSolver`) may use it.
+        Raises :class:`~shoefem.fe.symmetry.NotSymmetric` when a mesh's elements are not
+        mirror images of each other.
+        """
+        from shoefem.fe.symmetry import element_orbits
+
+        if self._fold is symmetry:
+            return
+        self.unfold()
+        key = id(symmetry)
+        if key not in self._folds or self._folds[key][0] is not symmetry:
+            geometry = {}
+            for body in self.bodies:
+                whole = self.geometry[body.name]
+                images = symmetry.node_images(self.node_offset[body.name], body.mesh.nvertices)
+                reps, sizes = element_orbits(whole.nodes, images)
+                geometry[body.name] = HexGeometry(grad=np.ascontiguousarray(whole.grad[reps]),
+                                                  weight=whole.weight[reps] * sizes[:, None],
+                                                  nodes=np.ascontiguousarray(whole.nodes[reps]))
+            pattern = BlockPattern([geometry[b.name].nodes + self.node_offset[b.name] for b in self.bodies],
+                                   self.n_nodes)
+            union = _UnionPattern(pattern)
+            every = np.arange(self.n_dofs)    # nodes of other orbit members only: constrain needs their diagonal
+            union.seed(every, every)
+            for term in self.terms:
+                hint = term.pattern_hint() if hasattr(term, "pattern_hint") else None
+                if hint is not None:
+                    union.seed(*hint)
+            linear = {b.name: linear_elastic_element(geometry[b.name], mu=b.material.shear_modulus_pa,
+                                                     lam=b.material.lame_lambda_pa)
+                      for b in self.bodies if isinstance(b.material, LinearElastic)}
+            self._folds = {key: (symmetry, geometry, pattern, union, linear)}
+        _, geometry, pattern, union, linear = self._folds[key]
+        self._whole = (self.geometry, self.pattern, self._union, self._linear)
+        self.geometry, self.pattern, self._union, self._linear = geometry, pattern, union, linear
+        self._fold = symmetry
+
+    def unfold(self) -> None:
+        """Assemble the whole model again (after :meth:`fold`)."""
+        if self._whole is not None:
+            self.geometry, self.pattern, self._union, self._linear = self._whole
+            self._whole = self._fold = None
 
     def body(self, name: str) -> Body:
         """The body called ``name``."""
@@ -256,6 +318,8 @@ class MechanicalSystem:
                 force[part], K = assemble_body(geometry, u_nodes, material=material, formulation=body.formulation,
                                                tangent=tangent, scatter=body_scatter)
             matrices.append(K)
+        if self._fold is not None:
+            return self._fold.project(force.ravel()), matrices
         return force.ravel(), matrices
 
     def residual(self, u: np.ndarray, load_factor: float = 1.0, *, with_scale: bool = False,
