@@ -256,3 +256,13 @@ def test_a_support_on_one_side_solves_the_whole_model(caplog):
 def test_settings_name_a_bad_symmetry():
     with pytest.raises(ValueError, match="symmetry must be one of auto, none"):
         SolverSettings(symmetry="quarter")
+
+
+def test_a_load_added_after_a_check_is_checked_again(caplog):
+    model = build_roller(lining=SMALL, rigid_rail=True)
+    assert mirror_reduction(model.system) is not None
+    model.system.add_boundary_force(LINING, "lining_cut_neg", [0.0, 0.0, 1.0])
+    with caplog.at_level(logging.INFO, logger="shoefem.fe.symmetry"):
+        assert mirror_reduction(model.system) is None
+    assert "external loads are not symmetric" in caplog.text
+    assert mirror_reduction(model.system, "none") is None

@@ -284,22 +284,32 @@ def mirror_reduction(system, mode: str = "auto") -> MirrorSymmetry | None:
     ``mode`` "none" solves whole; "auto" uses the planes ``system.mirror_axes`` declares
     (those under which its terms are symmetric) when the nodes, the supports, the
     prescribed values and the external loads are symmetric about them too; a check that
-    fails is logged and the system is solved whole. Kept on the system for later solves.
+    fails is logged and the system is solved whole. The node maps are kept on the system;
+    the supports and loads are checked at every call.
     """
     if mode not in SYMMETRY_MODES:
         raise ValueError(f"symmetry must be one of {', '.join(SYMMETRY_MODES)}, got {mode!r}")
     axes = tuple(getattr(system, "mirror_axes", ()) or ())
     if mode == "none" or not axes:
         return None
-    cached = getattr(system, "_mirror_symmetry", None)
-    if cached is not None and cached[0] == axes:
-        return cached[1]
+    planes = ", ".join(f"{_AXIS_NAMES[a]}=0" for a in axes)
+    cached = getattr(system, "_mirror_symmetry", None)       # the node maps: built once per system
     try:
-        symmetry = MirrorSymmetry(system.coordinates, axes,
-                                  parts=[body.mesh.nvertices for body in system.bodies])
-        for element in range(1, len(symmetry.group)):
-            image, _ = symmetry.group[element]
-            fixed = system.fixed.reshape(-1, 3)
+        if cached is not None and cached[0] == axes:
+            symmetry = cached[1]
+            if isinstance(symmetry, NotSymmetric):
+                raise symmetry
+        else:
+            try:
+                symmetry = MirrorSymmetry(system.coordinates, axes,
+                                          parts=[body.mesh.nvertices for body in system.bodies])
+            except NotSymmetric as error:
+                system._mirror_symmetry = (axes, error)
+                raise
+            system._mirror_symmetry = (axes, symmetry)
+        # supports and loads: checked at every solve (cheap; a load may have been added since)
+        fixed = system.fixed.reshape(-1, 3)
+        for image, _ in symmetry.group[1:]:
             if not np.array_equal(fixed[image], fixed):
                 raise NotSymmetric("the supports (fixed DOFs) are not symmetric")
         for what, vector in (("prescribed displacements", system.prescribed_rate),
@@ -307,8 +317,6 @@ def mirror_reduction(system, mode: str = "auto") -> MirrorSymmetry | None:
             if symmetry.asymmetry(vector) > 1e-9:
                 raise NotSymmetric(f"the {what} are not symmetric")
     except NotSymmetric as error:
-        LOG.info("mirror symmetry about %s not used (%s): the whole model is solved",
-                 ", ".join(f"{_AXIS_NAMES[a]}=0" for a in axes), error)
-        symmetry = None
-    system._mirror_symmetry = (axes, symmetry)
+        LOG.info("mirror symmetry about %s not used (%s): the whole model is solved", planes, error)
+        return None
     return symmetry
