@@ -196,8 +196,16 @@ def test_thin_layer_matches_plane_strain_fe_on_a_thin_lining():
             extra_dirichlet=(Dirichlet(body="lining", boundary=LINING_SIDE, component=0),))
         result = solve_roller(roller, LoadSteps(control="displacement", approach_m=target.approach_m, steps=4),
                               progress=False)
+        # at the four nominal levels: cut-back increments (the thin, strongly confined layer
+        # has indefinite tangents off equilibrium, docs/fe.md) add states a few percent of
+        # the approach apart, between which the patch grows by one node and the error can
+        # rise by 2% of itself (0.0541 -> 0.0549 at a / t = 8.7, 2026-12-15)
+        nominal = [step.nominal for step in result.solve.steps]
+        assert sum(nominal) == 4
         errors, widths = [], []
-        for d, f in zip(result.approach_m[1:], result.force_n[1:]):
+        for d, f, level in zip(result.approach_m[1:], result.force_n[1:], nominal):
+            if not level:
+                continue
             closed = compute_thin_layer_contact(params, f)
             errors.append(f / d / closed.secant_stiffness_n_per_m - 1.0)
             widths.append(closed.half_width_m / t)
