@@ -3,10 +3,12 @@ engine: wall time, peak memory, Newton iterations per load step, and the curves 
 presets on one plot (mesh convergence up to the study's scale).
 
 Each preset runs in its own process (so its peak resident memory is its own); the mesh
-build is timed apart from the solve. Frictionless, study rubber, flat rail.
+build is timed apart from the solve. Frictionless, study rubber, flat rail unless
+``--shape``. The engine solves the model's symmetric unknowns (``--symmetry none``: all).
 
     python benchmarks/bench_roller_scale.py [--presets coarse fine study] [--rail rigid|steel]
-        [--linear-solver auto] [--out benchmarks/out/roller_scale] [--plot-only]
+        [--shape flat|inclined|concave] [--symmetry auto|none] [--linear-solver auto]
+        [--out benchmarks/out/roller_scale] [--plot-only]
 
 ``--plot-only`` draws the curves of ``--presets`` already solved into ``--out`` (e.g. the
 study preset's from an earlier, hour-long run) without solving.
@@ -29,7 +31,8 @@ ROOT = Path(__file__).resolve().parents[1]
 TARGET_S = {"coarse": 8.0, "medium": 30.0, "fine": 60.0, "study": 600.0}
 
 
-def run_one(preset: str, rail: str, out: Path, linear_solver: str, symmetry: str = "auto") -> dict:
+def run_one(preset: str, rail: str, out: Path, linear_solver: str, symmetry: str = "auto",
+            shape: str = "flat") -> dict:
     """Solve one preset in this process and write its JSON and curve CSV."""
     from shoefem.fe.contact import ContactParams
     from shoefem.fe.geometry import LiningParams, MeshSettings, RailParams, build_lining_mesh, build_rail_mesh
@@ -38,7 +41,7 @@ def run_one(preset: str, rail: str, out: Path, linear_solver: str, symmetry: str
     from shoefem.fe.roller import build_roller_model, solve_roller
     from shoefem.fe.solver import LoadSteps
 
-    lining, rail_params = LiningParams(), RailParams()
+    lining, rail_params = LiningParams(), RailParams(shape=shape)
     start = time.perf_counter()
     mesh = MeshSettings.preset(preset)
     lining_mesh = build_lining_mesh(lining, mesh)
@@ -50,7 +53,7 @@ def run_one(preset: str, rail: str, out: Path, linear_solver: str, symmetry: str
                           SolverSettings(linear_solver=linear_solver, symmetry=symmetry), progress="lines")
     solved = time.perf_counter()
     record = {
-        "preset": preset, "rail": rail, "lining_hexahedra": int(lining_mesh.nelements),
+        "preset": preset, "rail": rail, "rail_shape": shape, "lining_hexahedra": int(lining_mesh.nelements),
         "dofs": int(model.system.n_dofs), "mesh_and_model_s": round(built - start, 2),
         "solve_s": round(solved - built, 2), "target_s": TARGET_S.get(preset),
         "peak_memory_gb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024 ** 2, 3),
@@ -86,7 +89,8 @@ def plot(records: list[dict], out: Path) -> Path:
                 label=f"{record['preset']} ({record['lining_hexahedra']:,} lining hexes, {record['dofs']:,} DOFs)")
     ax.set_xlabel("rail approach (mm)")
     ax.set_ylabel("contact force (N)")
-    ax.set_title(f"reference roller, {records[0]['rail']} flat rail, study rubber, frictionless", fontsize=9)
+    ax.set_title(f"reference roller, {records[0]['rail']} {records[0].get('rail_shape', 'flat')} rail, study rubber, "
+                 "frictionless", fontsize=9)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
     hexes = [record["lining_hexahedra"] for record in records]
@@ -109,6 +113,8 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--presets", nargs="+", default=["coarse", "fine", "study"])
     parser.add_argument("--rail", choices=("rigid", "steel"), default="rigid")
+    parser.add_argument("--shape", choices=("flat", "inclined", "concave"), default="flat",
+                        help="rail face (inclined: 1 degree across the tread, symmetric about y = 0 only)")
     parser.add_argument("--linear-solver", default="auto")
     parser.add_argument("--symmetry", choices=("auto", "none"), default="auto",
                         help="none: solve the whole model's unknowns (auto: the symmetric quarter's)")
@@ -118,7 +124,7 @@ def main(argv=None) -> int:
     parser.add_argument("--one", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.one:
-        run_one(args.one, args.rail, args.out, args.linear_solver, args.symmetry)
+        run_one(args.one, args.rail, args.out, args.linear_solver, args.symmetry, args.shape)
         return 0
     if args.plot_only:
         records = [json.loads((args.out / f"{preset}_{args.rail}.json").read_text()) for preset in args.presets]
@@ -128,7 +134,7 @@ def main(argv=None) -> int:
     records = []
     for preset in args.presets:
         subprocess.run([sys.executable, __file__, "--one", preset, "--rail", args.rail, "--out", str(args.out),
-                        "--linear-solver", args.linear_solver, "--symmetry", args.symmetry], check=True, cwd=ROOT)
+                        "--linear-solver", args.linear_solver, "--symmetry", args.symmetry, "--shape", args.shape], check=True, cwd=ROOT)
         record = json.loads((args.out / f"{preset}_{args.rail}.json").read_text())
         records.append(record)
         print(f"{preset:7s} {record['lining_hexahedra']:7d} hexes {record['dofs']:8d} DOFs  solve "
