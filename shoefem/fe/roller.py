@@ -17,7 +17,9 @@ controllers, :class:`~shoefem.fe.newton.SolverSettings` for Newton): force contr
 the contact force once the rail touches, the approach being an unknown of Newton's
 system (the contact term's ``load_rate`` for a rigid rail, the rail base's Dirichlet
 condition for a meshed one), and ends at the target force. With friction the tangent is
-not symmetric and goes to an LU solver.
+not symmetric and goes to an LU solver. The model declares the mirror planes of its rail
+face (flat, concave: x = 0 and y = 0; inclined: one of them), so the engine solves the
+symmetric quarter's (or half's) unknowns (docs/fe.md, "Mirror symmetry").
 """
 
 from __future__ import annotations

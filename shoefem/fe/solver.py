@@ -40,6 +40,12 @@ Controllers (stepping rules on top of the same engine, not other Newton loops):
 
 On every committed increment the terms' ``commit(u, lam)`` accepts their history
 (friction anchors) and the caller's ``on_commit(step)`` is called.
+
+Mirror symmetry (``SolverSettings.symmetry``, :mod:`shoefem.fe.symmetry`): a system that
+declares mirror planes (``mirror_axes``; the roller) and passes the checks of its meshes,
+supports and loads has its linear systems solved on the symmetric unknowns and is assembled
+over one element per mirror orbit for the duration of the solve; everything else sees the
+whole field (docs/fe.md, "Mirror symmetry").
 """
 
 from __future__ import annotations

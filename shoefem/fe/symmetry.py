@@ -67,6 +67,10 @@ class MirrorSymmetry:
             raise ValueError(f"parts must be node counts summing to {n}, got {parts!r}")
         tolerance = rtol * max(float(np.ptp(X, axis=0).max()), 1e-300)
         mirrors = {axis: _mirror_images(X, axis, parts, tolerance) for axis in axes}
+        for first, second in itertools.combinations(axes, 2):    # the maps must form a group
+            if not np.array_equal(mirrors[first][mirrors[second]], mirrors[second][mirrors[first]]):
+                raise NotSymmetric(f"the mirror images about {_AXIS_NAMES[first]} = 0 and "
+                                   f"{_AXIS_NAMES[second]} = 0 do not commute")
         # the group: every product of the mirrors (identity first), as (node map, signs)
         self.group: list[tuple[np.ndarray, np.ndarray]] = []
         for chosen in itertools.product((False, True), repeat=len(axes)):
