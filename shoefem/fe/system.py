@@ -184,6 +184,7 @@ class MechanicalSystem:
         self._fold = None          # the MirrorSymmetry the assembly is folded by (fold())
         self._whole = None         # the whole model's geometry, patterns and linear elements while folded
         self._folds: dict = {}     # folded layouts built so far, by symmetry
+        self._mirror_symmetry = None   # (axes, MirrorSymmetry or NotSymmetric): symmetry.mirror_reduction's node maps
         self._union = _UnionPattern(self.pattern)
         for term in terms:
             self.add_term(term)
