@@ -42,7 +42,6 @@ from typing import Callable, ClassVar, NamedTuple
 
 import numpy as np
 import scipy.linalg
-import scipy.signal
 
 from shoefem.threads import one_blas_thread as _one_blas_thread
 from shoefem.validation import check_min_int, check_nonnegative, check_positive
@@ -155,6 +154,7 @@ def run_modal(step: StateMap, Cy, Dy, F, x0):
     (ny x N) and ``Dy`` (ny x nf) give the outputs. Returns (steps, ny), or None when
     the eigenvectors of A (after balancing) are too ill-conditioned for the modal path.
     """
+    import scipy.signal   # here, not at import: it costs 0.5 s of every shoefem command's start
     A, B0, B1 = step
     # states of mixed units (m, m/s, N): balance A by an exact power-of-2 scaling D first, so the
     # conditioning test judges the modes and not the units; A = D V Lambda V^-1 D^-1
