@@ -12,6 +12,7 @@ from shoefem.fe.contact import ContactParams
 from shoefem.fe.geometry import LINING, LiningParams, MeshSettings, RailParams, build_lining_mesh
 from shoefem.fe.materials import get_material
 from shoefem.fe.newton import SolverSettings
+from shoefem.fe.post import compute_summary
 from shoefem.fe.roller import build_roller, build_roller_model, solve_roller
 from shoefem.fe.solver import LoadSteps
 from shoefem.fe.symmetry import MirrorSolver, MirrorSymmetry, NotSymmetric, element_orbits, mirror_reduction
@@ -240,6 +241,10 @@ def test_solve_on_the_symmetric_unknowns_matches_the_whole_model(rail, shape, mu
     np.testing.assert_allclose(mirrored.force_n, whole.force_n, rtol=1e-7, atol=1e-9)
     last = mirrored.displacement_m[-1]
     np.testing.assert_allclose(last, whole.displacement_m[-1], rtol=0, atol=1e-9 * np.abs(last).max())
+    # what summary.json says the solve used
+    summary, whole_summary = compute_summary(mirrored), compute_summary(whole)
+    assert (summary.mirror_planes, summary.solved_dofs) == (planes, mirrored.solve.stats["solved_dofs"])
+    assert (whole_summary.mirror_planes, whole_summary.solved_dofs) == ("none", model.system.n_dofs)
 
 
 def test_a_support_on_one_side_solves_the_whole_model(caplog):

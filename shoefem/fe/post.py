@@ -61,6 +61,8 @@ class RollerSummary:
     cutbacks: int                                  #: failed increments that were halved
     wall_time_s: float                             #: wall time of the solve, s
     linear_solver: str                             #: name of the sparse solver used
+    mirror_planes: str = "none"                    #: planes whose symmetry the solve used (docs/fe.md)
+    solved_dofs: int = 0                           #: unknowns of Newton's linear systems
 
 
 def compute_step_stiffness(result) -> np.ndarray:
@@ -83,7 +85,14 @@ def compute_summary(result) -> RollerSummary:
         tangential_force_n=tuple(float(v) for v in final.tangential_force_n),
         load_steps=len(result.approach_m) - 1, newton_iterations=int(result.iterations.sum()),
         cutbacks=int(result.cutbacks), wall_time_s=float(result.seconds),
-        linear_solver=result.linear_solver)
+        linear_solver=result.linear_solver, **_solved(result))
+
+
+def _solved(result) -> dict:
+    """The symmetry a solve used and the size of its linear systems (from its statistics)."""
+    stats = result.solve.stats if result.solve is not None else {}
+    dofs = int(result.displacement_m[-1].size)
+    return {"mirror_planes": stats.get("mirror_planes", "none"), "solved_dofs": int(stats.get("solved_dofs", dofs))}
 
 
 def compute_curve_rows(result) -> list[dict]:
