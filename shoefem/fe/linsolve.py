@@ -209,12 +209,7 @@ class _Pardiso:
         self.analyses += 1
 
     def _same_pattern(self, A: sp.csr_matrix) -> bool:
-        if self._pattern is None:
-            return False
-        indptr, indices = self._pattern
-        if _same_frozen(indptr, A.indptr) and _same_frozen(indices, A.indices):
-            return True
-        return np.array_equal(indptr, A.indptr) and np.array_equal(indices, A.indices)
+        return self._pattern is not None and same_pattern(self._pattern, A)
 
     def factorize(self, matrix: sp.csr_matrix) -> None:
         """Numerical factorisation of ``matrix`` (analysed first if its pattern is new)."""
@@ -433,6 +428,15 @@ def constrain(matrix: sp.spmatrix, fixed: np.ndarray) -> sp.csr_matrix:
     out = sp.csr_matrix((data, K.indices, K.indptr), shape=K.shape, copy=not shared)
     out.has_sorted_indices = True
     return out
+
+
+def same_pattern(kept: tuple[np.ndarray, np.ndarray], A: sp.csr_matrix) -> bool:
+    """Whether CSR ``A`` has the pattern ``kept`` = (indptr, indices): the same read-only
+    arrays (no comparison needed), else equal values."""
+    indptr, indices = kept
+    if _same_frozen(indptr, A.indptr) and _same_frozen(indices, A.indices):
+        return True
+    return np.array_equal(indptr, A.indptr) and np.array_equal(indices, A.indices)
 
 
 def _same_frozen(kept: np.ndarray, array: np.ndarray) -> bool:

@@ -152,12 +152,10 @@ class MirrorSymmetry:
         return plan.apply(K.data)
 
     def _plan_of(self, K: sp.csr_matrix) -> "_MatrixPlan":
-        from shoefem.fe.linsolve import _same_frozen
+        from shoefem.fe.linsolve import same_pattern
 
         last = self._plan
-        if last is not None and _same_frozen(last[0], K.indptr) and _same_frozen(last[1], K.indices):
-            return last[2]
-        if last is not None and np.array_equal(last[0], K.indptr) and np.array_equal(last[1], K.indices):
+        if last is not None and same_pattern(last[:2], K):
             return last[2]
         plan = _MatrixPlan(K, self.column, self.value, self.n_reduced)
         frozen = not (K.indptr.flags.writeable or K.indices.flags.writeable)

@@ -183,7 +183,7 @@ class MechanicalSystem:
         self.mirror_axes: tuple[int, ...] = ()
         self._fold = None          # the MirrorSymmetry the assembly is folded by (fold())
         self._whole = None         # the whole model's geometry, patterns and linear elements while folded
-        self._folds: dict = {}     # folded layouts built so far, by symmetry
+        self._layout = None        # (symmetry, geometry, pattern, union, linear) of the last fold
         self._mirror_symmetry = None   # (axes, MirrorSymmetry or NotSymmetric): symmetry.mirror_reduction's node maps
         self._union = _UnionPattern(self.pattern)
         for term in terms:
@@ -210,8 +210,7 @@ class MechanicalSystem:
         if self._fold is symmetry:
             return
         self.unfold()
-        key = id(symmetry)
-        if key not in self._folds or self._folds[key][0] is not symmetry:
+        if self._layout is None or self._layout[0] is not symmetry:
             geometry = {}
             for body in self.bodies:
                 whole = self.geometry[body.name]
@@ -232,8 +231,8 @@ class MechanicalSystem:
             linear = {b.name: linear_elastic_element(geometry[b.name], mu=b.material.shear_modulus_pa,
                                                      lam=b.material.lame_lambda_pa)
                       for b in self.bodies if isinstance(b.material, LinearElastic)}
-            self._folds = {key: (symmetry, geometry, pattern, union, linear)}
-        _, geometry, pattern, union, linear = self._folds[key]
+            self._layout = (symmetry, geometry, pattern, union, linear)
+        _, geometry, pattern, union, linear = self._layout
         self._whole = (self.geometry, self.pattern, self._union, self._linear)
         self.geometry, self.pattern, self._union, self._linear = geometry, pattern, union, linear
         self._fold = symmetry
