@@ -121,6 +121,45 @@ def test_pardiso_analyses_a_pattern_once():
     assert solver._pardiso.analyses == 3
 
 
+def test_pardiso_leaves_the_prescribed_dofs_stored_zeros_out_of_its_analysis():
+    """``constrain`` keeps the zeroed rows and columns of the prescribed DOFs stored; PARDISO
+    analyses the pattern without them (less fill), and a later matrix with a value there
+    is analysed afresh instead of being factorised on a pattern that misses it."""
+    pytest.importorskip("pypardiso")
+    import scipy.sparse as sp
+
+    from shoefem.fe.solve.pardiso import _Pardiso
+
+    system = build_block_system(BlockParams(divisions=(6, 6, 3)))
+    _, K = system.residual_and_tangent(np.zeros(system.n_dofs), 0.0)
+    K = _constrain(K, system.fixed).tocsr()
+    rhs = np.random.default_rng(3).standard_normal(system.n_dofs)
+    rows = np.repeat(np.arange(K.shape[0]), np.diff(K.indptr))
+    fixed_entry = system.fixed[rows] | system.fixed[K.indices]
+    stored_zeros = (K.data == 0.0) & fixed_entry & (K.indices != rows)
+    assert stored_zeros.sum() > 0
+    pardiso = _Pardiso(symmetric=True)
+    pardiso.factorize(K)
+    # what PARDISO holds: the upper triangle without the fixed rows' and columns' zeros
+    assert pardiso._ja.size == np.count_nonzero((K.indices >= rows) & ~stored_zeros)
+    x = pardiso.solve(rhs)
+    assert np.linalg.norm(K @ x - rhs) < 1e-10 * np.linalg.norm(rhs)
+    assert np.allclose(x[system.fixed], rhs[system.fixed] / K.diagonal()[system.fixed])
+    # the same pattern with a coupling where a zero was left out: analysed again, solved right
+    coupled = K.copy()
+    first = np.flatnonzero(stored_zeros)[0]
+    i, j = rows[first], K.indices[first]
+    coupled.data[first] = 1e-3 * K.diagonal()[i]
+    coupled.data[(coupled.indptr[j] + np.searchsorted(coupled.indices[coupled.indptr[j]:coupled.indptr[j + 1]], i))] \
+        = coupled.data[first]
+    assert coupled[i, j] == coupled[j, i] != 0.0
+    pardiso.factorize(coupled)
+    assert pardiso.analyses == 2
+    x = pardiso.solve(rhs)
+    assert np.linalg.norm(coupled @ x - rhs) < 1e-10 * np.linalg.norm(rhs)
+    assert np.allclose(x, sp.linalg.spsolve(coupled.tocsc(), rhs), rtol=1e-9, atol=1e-14)
+
+
 def test_pardiso_falls_back_to_ldlt_on_an_indefinite_tangent(tangent):
     pytest.importorskip("pypardiso")
     from shoefem.fe.solve.pardiso import PardisoSolver

@@ -60,6 +60,7 @@ from shoefem.fe.kernels.hexahedra import (
     HexGeometry,
     InvertedElementError,
     _add_identity_blocks,
+    _cofactors,
     _det_and_inverse,
     _gram,
     deformation_gradient,
@@ -165,7 +166,8 @@ def hyperelastic_element(geometry: HexGeometry, u_nodes: np.ndarray, *, rubber: 
     stress += ch[..., None, None] * np.swapaxes(Finv, -1, -2)
     if history is not None:
         stress += F @ (w[..., None, None] * history)
-    residual = (M @ np.swapaxes(stress, -1, -2)).sum(axis=1).reshape(n, 24)
+    # r_ai = sum_q,j M_qaj (wP)_qij: one (8 x 3Q) @ (3Q x 3) product per element
+    residual = (geometry.grad_rows[elements] @ np.swapaxes(stress, -1, -2).reshape(n, -1, 3)).reshape(n, 24)
     if not tangent:
         return residual, None
     if tangent_pressure is not None and formulation == "mixed":
@@ -209,10 +211,10 @@ def hyperelastic_element(geometry: HexGeometry, u_nodes: np.ndarray, *, rubber: 
     K = np.matmul(np.swapaxes(np.concatenate(left, axis=1), 1, 2), np.concatenate(right, axis=1), out=out)
     swap = (np.swapaxes(h, 1, 2) * swap_hh[:, None, :]) @ h
     if rubber.c01 == 0.0:
-        gram = _gram(M, w * a)
+        gram = _gram(M, w * a, geometry.grad_rows[elements])
     else:
         swap -= (np.swapaxes(f, 1, 2) * wb[:, None, :]) @ f
-        gram = _gram(M, w * a + wb * I1) - _gram(f.reshape(n, Q, 8, 3), wb)
+        gram = _gram(M, w * a + wb * I1, geometry.grad_rows[elements]) - _gram(f.reshape(n, Q, 8, 3), wb)
         # - b B_ik (M_a . M_b), summed over the points: (E, 64, Q) @ (E, Q, 9)
         MM = np.swapaxes((M @ np.swapaxes(M, -1, -2)).reshape(n, Q, 64), 1, 2)
         K.reshape(n, 8, 3, 8, 3)[...] -= (MM @ (wb[..., None] * B.reshape(n, Q, 9))).reshape(
@@ -228,15 +230,19 @@ def hyperelastic_element(geometry: HexGeometry, u_nodes: np.ndarray, *, rubber: 
 def dilatation_rate(geometry: HexGeometry, u_nodes: np.ndarray, du_nodes: np.ndarray,
                     elements=slice(None)) -> tuple[np.ndarray, np.ndarray]:
     """The mixed element's dilatation theta = (1/V) sum_q w J at ``u_nodes`` (N, 3) and its
-    derivative along ``du_nodes`` (N, 3), dtheta = (1/V) sum_q w J tr(F^-1 grad du):
-    two (E,) arrays of the ``elements``."""
+    derivative along ``du_nodes`` (N, 3), dtheta = (1/V) sum_q w cof F : grad du (= w J
+    tr(F^-1 grad du)): two (E,) arrays of the ``elements``."""
     w = geometry.weight[elements]
-    J, Finv = _det_and_inverse(deformation_gradient(geometry, u_nodes, elements))
-    grad_du = deformation_gradient(geometry, du_nodes, elements)
-    grad_du -= np.eye(3)
-    trace = np.einsum("eqij,eqji->eq", Finv, grad_du)
+    both = np.concatenate([u_nodes, du_nodes], axis=1)[geometry.nodes[elements]]    # (E, 8, 6)
+    rows = geometry.grad_rows[elements]
+    n = rows.shape[0]
+    grads = (np.swapaxes(both, 1, 2) @ rows).reshape(n, 6, -1, 3).transpose(0, 2, 1, 3)   # (E, Q, 6, 3)
+    F = grads[:, :, :3] + np.eye(3)
+    cof, f = _cofactors(F)
+    J = f[0] * cof[0] + f[1] * cof[1] + f[2] * cof[2]
+    rate = np.einsum("keq,keq->eq", cof, np.moveaxis(grads[:, :, 3:].reshape(n, -1, 9), -1, 0))
     volume = w.sum(axis=1)
-    return (w * J).sum(axis=1) / volume, (w * J * trace).sum(axis=1) / volume
+    return np.einsum("eq,eq->e", w, J) / volume, np.einsum("eq,eq->e", w, rate) / volume
 
 
 def neo_hookean_element(geometry: HexGeometry, u_nodes: np.ndarray, *, mu: float, kappa: float,

@@ -80,6 +80,7 @@ class _Pardiso:
             self._binding.set_iparm(10, 13)
         self._pattern = None              # (indptr, indices) of the analysed full matrix
         self._ia = self._ja = self._take = self._data = None
+        self._dropped = None              # positions of the decoupled DOFs' stored zeros (not analysed)
         self.analyses = self.factorizations = 0
         if indefinite not in ("switch", "fail"):
             raise ValueError(f"indefinite must be 'switch' or 'fail', got {indefinite!r}")
@@ -126,10 +127,19 @@ class _Pardiso:
     def _analyse(self, A: sp.csr_matrix) -> None:
         self.release()
         rows = np.repeat(np.arange(A.shape[0], dtype=np.int32), np.diff(A.indptr))
+        # the stored zeros that decouple a DOF (a prescribed one: ``Constrainer`` zeroes its
+        # row and column and keeps them stored) are left out of what PARDISO sees, so they
+        # neither order nor fill: 13.6% of the flops and 9% of the factor at the fine whole
+        # model, whose hub face is 5.9% of its DOFs (docs/fe.md, "Linear solvers")
+        off = A.indices != rows
+        coupled = np.bincount(rows[off & (A.data != 0.0)], minlength=A.shape[0]) > 0
+        dropped = off & ~(coupled[rows] & coupled[A.indices]) & (A.data == 0.0)
+        keep = ~dropped if not self.symmetric else ~dropped & (A.indices >= rows)
         # positions of the factorised part in the data (intp: np.take converts no index)
-        take = np.flatnonzero(A.indices >= rows) if self.symmetric else slice(None)
+        take = slice(None) if not self.symmetric and not dropped.any() else np.flatnonzero(keep)
+        self._dropped = np.flatnonzero(dropped) if dropped.any() else None
         counts = np.bincount(rows[take], minlength=A.shape[0])
-        del rows
+        del rows, off, coupled, dropped, keep
         if np.any(counts == 0):
             raise LinearSolveError("the tangent has an empty row (singular)")
         # read-only index arrays (the system's tangents) cannot change: kept, not copied
@@ -143,7 +153,11 @@ class _Pardiso:
         self.analyses += 1
 
     def _same_pattern(self, A: sp.csr_matrix) -> bool:
-        return self._pattern is not None and same_pattern(self._pattern, A)
+        """Whether ``A`` may reuse the analysis: the same pattern, and zero wherever the
+        analysed matrix had the stored zeros of decoupled DOFs (left out of the analysis)."""
+        if self._pattern is None or not same_pattern(self._pattern, A):
+            return False
+        return self._dropped is None or not np.any(A.data[self._dropped])
 
     def factorize(self, matrix: sp.csr_matrix) -> None:
         """Numerical factorisation of ``matrix`` (analysed first if its pattern is new)."""
