@@ -35,7 +35,7 @@ import os
 import site
 import sys
 import time
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 import numpy as np
 import scipy.sparse as sp
@@ -52,6 +52,16 @@ LOG = logging.getLogger(__name__)
 
 class LinearSolveError(RuntimeError):
     """The linear solver failed (singular matrix, Krylov method did not converge)."""
+
+
+class StartState(NamedTuple):
+    """The ``discrete_state`` of a tangent start's tangent (``state``: the terms' states it
+    was assembled in, with what they hold): a kept factor of that state may serve it by
+    its Krylov method, but a factor made for it serves no later tangent that way. (The
+    first Newton step after the start moves the whole increment; CG on the start's factor
+    needed 12-18 iterations to 1e-3 on the fine roller, more than a factorisation costs.)"""
+
+    state: object
 
 
 class IndefiniteTangentError(LinearSolveError):

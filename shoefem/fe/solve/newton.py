@@ -63,6 +63,7 @@ import numpy as np
 
 from shoefem.fe.kernels.hexahedra import InvertedElementError
 from shoefem.fe.solve.cycles import RELEASE_RTOL, CycleBreaker
+from shoefem.fe.solve.linear import StartState
 from shoefem.fe.solve.pattern import Constrainer
 from shoefem.fe.solve.settings import SolverSettings
 
@@ -209,7 +210,9 @@ def _tangent_start(ctx: _Context, u_last, lam, lam_last=None) -> tuple[np.ndarra
         du[system.fixed] = system.prescribed(lam)[system.fixed] - u_last[system.fixed]
         rhs = -R - K @ du
         rhs[system.fixed] = 0.0
-        du += _linear_solve(ctx, ctx.constrain(K), rhs, rtol=1e-3)
+        # in the state the kept factor was made in, CG on it (the material barely moved)
+        state = StartState(system.signature(u_last, lam)) if system.has_discrete_state else None
+        du += _linear_solve(ctx, ctx.constrain(K), rhs, rtol=1e-3, discrete_state=state)
     finally:
         for term in held:
             term.hold(None)

@@ -15,7 +15,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from shoefem.fe.solve.linear import IndefiniteTangentError, LinearSolveError, _locate_mkl
+from shoefem.fe.solve.linear import IndefiniteTangentError, LinearSolveError, StartState, _locate_mkl
 from shoefem.fe.solve.pattern import same_pattern
 
 LOG = logging.getLogger(__name__)
@@ -227,7 +227,9 @@ class PardisoSolver:
     (the contact's open/stick/slip set, passed by the engine) is first solved by CG
     preconditioned by the kept factor (:mod:`shoefem.fe.solve.factor_krylov`), to
     the caller's ``rtol`` but at most ``FACTOR_KRYLOV_RTOL``, within
-    ``FACTOR_KRYLOV_ITERATIONS`` iterations; only when that fails is it factorised.
+    ``FACTOR_KRYLOV_ITERATIONS`` iterations; only when that fails is it factorised. A
+    :class:`~shoefem.fe.solve.linear.StartState` (the tangent start's) is compared by its
+    state, but the factor made for it is kept under no state.
     The same matrix passed again is solved the same way as the first time.
 
     ``indefinite="fail"`` (the roller's frictionless contact): a tangent that is not
@@ -276,12 +278,16 @@ class PardisoSolver:
         # where the exact solves did not (tests/test_contact_cycles.py)
         if not self.reuse or self._factored is None or not self._pardiso.symmetric:
             return False
+        if isinstance(discrete_state, StartState):
+            discrete_state = discrete_state.state
         return matrix is self._krylov or (discrete_state is not None and discrete_state == self._state)
 
     def _factorize(self, matrix, discrete_state):
         self._factored = self._krylov = None
         self._pardiso.factorize(matrix)
-        self._factored, self._state = matrix, discrete_state
+        # a tangent start's factor serves the next tangents by substitution, never by CG
+        self._factored = matrix
+        self._state = None if isinstance(discrete_state, StartState) else discrete_state
         self.factorizations += 1
 
     def _substitute(self, rhs):
