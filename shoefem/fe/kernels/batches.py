@@ -18,6 +18,17 @@ _CHUNK = 1024   # elements per batch: 1024 beat 4096 by 10-20% (cache), 32x32x16
 _WAVE = 4   # chunks per thread computed before they are consumed (scattered)
 
 
+def _chunks(n: int, chunk: int) -> list[slice]:
+    """The elements ``0..n`` in consecutive slices of at most ``chunk``, as many as a
+    multiple of the kernel threads and of equal length (to one element): on two threads
+    the coarse lining's 3,328 elements in chunks of 1,024 left one thread a chunk of 256
+    against the other's 1,024, a fifth of the kernels' time idle."""
+    threads = kernel_threads()
+    count = -(-max(-(-n // chunk), 1) // threads) * threads
+    size = max(-(-n // count), 1)
+    return [slice(start, min(start + size, n)) for start in range(0, n, size)]
+
+
 def _map_chunks(function, chunks, consume=None):
     """``function(index, chunk)`` for every chunk on :func:`kernel_threads` threads; with
     ``consume``, ``consume(chunk, result)`` runs in the calling thread, in chunk order, on
@@ -65,9 +76,11 @@ def assemble_body(geometry: HexGeometry, u_nodes: np.ndarray, *, formulation: st
     keep = tangent and scatter is None
     matrices = np.empty((n, 24, 24)) if keep else None
     buffers = None
+    chunks = _chunks(n, chunk)
     if tangent and not keep:
-        waves = min(_WAVE * kernel_threads(), -(-n // chunk))
-        buffers = [np.empty((min(chunk, n), 24, 24)) for _ in range(waves)]
+        waves = min(_WAVE * kernel_threads(), len(chunks))
+        size = chunks[0].stop - chunks[0].start if chunks else 0
+        buffers = [np.empty((size, 24, 24)) for _ in range(waves)]
 
     def run(index, part):
         out = None
@@ -82,8 +95,7 @@ def assemble_body(geometry: HexGeometry, u_nodes: np.ndarray, *, formulation: st
                                                  iso_scale=None if iso_scale is None else iso_scale[part])
         return K
 
-    _map_chunks(run, [slice(start, min(start + chunk, n)) for start in range(0, n, chunk)],
-                scatter if tangent and not keep else None)
+    _map_chunks(run, chunks, scatter if tangent and not keep else None)
     return scatter_vector(geometry, residual, u_nodes.shape[0]), matrices
 
 
@@ -98,5 +110,5 @@ def body_dilatation(geometry: HexGeometry, u_nodes: np.ndarray, du_nodes: np.nda
     def run(_, part):
         theta[part], rate[part] = dilatation_rate(geometry, u_nodes, du_nodes, part)
 
-    _map_chunks(run, [slice(start, min(start + chunk, n)) for start in range(0, n, chunk)])
+    _map_chunks(run, _chunks(n, chunk))
     return theta, rate
