@@ -93,3 +93,25 @@ def test_pardiso_factorises_when_the_kept_factor_is_too_far():
     x = solver.solve(far, b, rtol=1e-12, discrete_state=(b"\x00",))
     assert (solver.factorizations, solver.krylov_failures) == (2, 1)
     assert np.linalg.norm(far @ x - b) <= 1e-10 * np.linalg.norm(b)
+
+
+@needs_pardiso
+def test_a_tangent_start_uses_the_kept_factor_of_its_state_but_its_own_factor_serves_no_cg():
+    from shoefem.fe.solve.linear import StartState
+    from shoefem.fe.solve.pardiso import PardisoSolver
+
+    A = _laplacian(200)
+    b = np.random.default_rng(6).standard_normal(A.shape[0])
+    state = (b"\x01\x00",)
+    solver = PardisoSolver()
+    solver.solve(A, b, discrete_state=state)
+    start = _near(A, seed=1)                       # the start, in the kept factor's state: CG
+    x = solver.solve(start, b, rtol=1e-9, discrete_state=StartState(state))
+    assert (solver.factorizations, solver.krylov_solves) == (1, 1)
+    assert np.linalg.norm(start @ x - b) <= 1e-9 * np.linalg.norm(b)
+    other = _near(A, seed=2)                       # a start in another state: factorised ...
+    solver.solve(other, b, discrete_state=StartState((b"\x01\x01",)))
+    assert (solver.factorizations, solver.krylov_solves) == (2, 1)
+    # ... and that factor is kept under no state: the next tangent of that state factorises
+    solver.solve(_near(A, seed=3), b, rtol=1e-9, discrete_state=(b"\x01\x01",))
+    assert (solver.factorizations, solver.krylov_solves) == (3, 1)
