@@ -281,16 +281,18 @@ def build_meshed_master(mesh, surface: RailSurface, *, boundary: str = "rail_fac
                         dof_offset: int = 0, tolerance_m: float = 1.0e-7) -> MeshedMaster:
     """The ``boundary`` facets of the rail ``mesh`` (skfem MeshHex1) as contact master.
 
-    DOFs follow ``Basis(mesh, ElementVector(ElementHex1()))`` (``nodal_dofs[i, n]``),
-    shifted by ``dof_offset`` (the rail body's offset in the stacked system).
+    DOFs follow the numbering of ``ElementVector(ElementHex1())`` on ``mesh`` (skfem's
+    ``Dofs``, ``nodal_dofs[i, n]``), shifted by ``dof_offset`` (the rail body's offset in
+    the stacked system).
     """
-    from skfem import Basis, ElementHex1, ElementVector
+    from skfem import ElementHex1, ElementVector
+    from skfem.assembly import Dofs
 
     if mesh.boundaries is None or boundary not in mesh.boundaries:
         raise ValueError(f"the rail mesh has no boundary named {boundary!r}")
     facets = mesh.facets[:, mesh.boundaries[boundary]].T
     nodes, quads = np.unique(facets, return_inverse=True)
-    nodal_dofs = Basis(mesh, ElementVector(ElementHex1()), intorder=2).nodal_dofs
+    nodal_dofs = Dofs(mesh, ElementVector(ElementHex1())).nodal_dofs
     return MeshedMaster(surface=surface, coords_m=mesh.p[:, nodes].T,
                         quads=quads.reshape(-1, 4), dofs=nodal_dofs[:, nodes].T + dof_offset,
                         tolerance_m=tolerance_m)

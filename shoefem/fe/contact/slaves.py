@@ -24,10 +24,13 @@ class ContactSlaves(NamedTuple):
 def build_slaves(mesh, *, boundary: str = "tread", dof_offset: int = 0) -> ContactSlaves:
     """The nodes of ``mesh.boundaries[boundary]`` (skfem MeshHex1) as contact slaves.
 
-    Areas are ``int N_k dA`` over the boundary's quads (2x2 Gauss); DOFs follow
-    ``Basis(mesh, ElementVector(ElementHex1()))`` shifted by ``dof_offset``.
+    Areas are ``int N_k dA`` over the boundary's quads (2x2 Gauss); DOFs follow the
+    numbering of ``ElementVector(ElementHex1())`` on ``mesh`` shifted by ``dof_offset``
+    (skfem's ``Dofs``: the numbering alone; a whole ``Basis`` for it took 6 s at the study
+    preset).
     """
-    from skfem import Basis, ElementHex1, ElementVector, FacetBasis, LinearForm, asm
+    from skfem import ElementHex1, ElementVector, FacetBasis, LinearForm, asm
+    from skfem.assembly import Dofs
 
     if mesh.boundaries is None or boundary not in mesh.boundaries:
         raise ValueError(f"the lining mesh has no boundary named {boundary!r}")
@@ -42,7 +45,7 @@ def build_slaves(mesh, *, boundary: str = "tread", dof_offset: int = 0) -> Conta
     count = np.zeros(mesh.nvertices)
     np.add.at(area_sum, facet_nodes, np.broadcast_to(facet_basis.dx.sum(axis=1), facet_nodes.shape))
     np.add.at(count, facet_nodes, 1.0)
-    nodal_dofs = Basis(mesh, ElementVector(ElementHex1()), intorder=2).nodal_dofs
+    nodal_dofs = Dofs(mesh, ElementVector(ElementHex1())).nodal_dofs
     return ContactSlaves(nodes=nodes, coords_m=mesh.p[:, nodes].T.copy(),
                          dofs=nodal_dofs[:, nodes].T + dof_offset, area_m2=area[nodes],
                          size_m=np.sqrt(area_sum[nodes] / count[nodes]))

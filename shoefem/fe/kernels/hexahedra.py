@@ -43,7 +43,7 @@ class HexGeometry:
         """The gradients as one row per shape function, (E, 8, 3 Q): ``grad_rows[e, a, 3 q + j]
         = grad[e, q, a, j]``, so that the sums over the points and components in F and in
         the residual are one (8 x 3Q) matrix product per element (computed at first use and
-        kept: as much memory again as ``grad``; docs/fe.md, "Kernels")."""
+        kept: as much memory again as ``grad``; docs/fe.md, "Assembly")."""
         n, Q = self.weight.shape
         return np.ascontiguousarray(self.grad.transpose(0, 2, 1, 3).reshape(n, 8, 3 * Q))
 
