@@ -118,7 +118,12 @@ def test_streamed_scatter_is_the_kept_matrices_scattered_at_once(monkeypatch):
 
         streamed_force, none = assemble_body(geometry, u, mu=1e6, kappa=1e9, formulation="mixed", tangent=True,
                                              chunk=chunk, scatter=scatter)
-        assert none is None and seen == sorted(seen) and len(seen) == -(-geometry.n_elements // chunk)
+        # in element order; as many chunks as a multiple of the threads, at most ``chunk``
+        # long, their lengths differing by one at most (kernels._chunks)
+        lengths = np.diff(seen + [geometry.n_elements])
+        assert none is None and seen[0] == 0 and np.all(lengths > 0)
+        assert len(seen) % int(threads) == 0 and len(seen) >= -(-geometry.n_elements // chunk)
+        assert lengths.max() <= chunk and lengths.max() - lengths.min() <= 1
         np.testing.assert_array_equal(data, expected)
         np.testing.assert_array_equal(streamed_force, force)
 

@@ -20,13 +20,13 @@ _WAVE = 4   # chunks per thread computed before they are consumed (scattered)
 
 def _chunks(n: int, chunk: int) -> list[slice]:
     """The elements ``0..n`` in consecutive slices of at most ``chunk``, as many as a
-    multiple of the kernel threads and of equal length (to one element): on two threads
-    the coarse lining's 3,328 elements in chunks of 1,024 left one thread a chunk of 256
-    against the other's 1,024, a fifth of the kernels' time idle."""
+    multiple of the kernel threads (fewer only when there are fewer elements), their
+    lengths differing by one at most: on two threads the coarse lining's 3,328 elements in
+    chunks of 1,024 left one thread a last chunk of 256 against the other's 1,024."""
     threads = kernel_threads()
-    count = -(-max(-(-n // chunk), 1) // threads) * threads
-    size = max(-(-n // count), 1)
-    return [slice(start, min(start + size, n)) for start in range(0, n, size)]
+    count = min(-(-max(-(-n // chunk), 1) // threads) * threads, n)
+    bounds = np.arange(count + 1) * n // max(count, 1)
+    return [slice(int(start), int(stop)) for start, stop in zip(bounds[:-1], bounds[1:])]
 
 
 def _map_chunks(function, chunks, consume=None):
@@ -79,7 +79,7 @@ def assemble_body(geometry: HexGeometry, u_nodes: np.ndarray, *, formulation: st
     chunks = _chunks(n, chunk)
     if tangent and not keep:
         waves = min(_WAVE * kernel_threads(), len(chunks))
-        size = chunks[0].stop - chunks[0].start if chunks else 0
+        size = max((part.stop - part.start for part in chunks), default=0)
         buffers = [np.empty((size, 24, 24)) for _ in range(waves)]
 
     def run(index, part):
