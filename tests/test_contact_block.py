@@ -166,3 +166,17 @@ def test_steel_rail_and_rigid_rail_give_the_same_force(mu, law):
     np.testing.assert_allclose(forces["steel"], forces["rigid"], rtol=1e-4,
                                atol=1e-4 * np.abs(forces["rigid"]).max())
     assert not np.allclose(forces["steel"], forces["rigid"], rtol=1e-9, atol=0.0)
+
+
+def test_slave_and_master_dofs_are_the_vector_basis_numbering():
+    """The slaves' and the meshed master's DOFs (from skfem's ``Dofs`` alone) are those of
+    ``Basis(mesh, ElementVector(ElementHex1()))``, which assembles the stiffness."""
+    lining = rubber_block()
+    slaves = build_slaves(lining, dof_offset=6)
+    nodal = Basis(lining, ElementVector(ElementHex1())).nodal_dofs
+    assert np.array_equal(slaves.dofs, nodal[:, slaves.nodes].T + 6)
+    rail = MeshHex.init_tensor(np.linspace(-3e-3, 3e-3, 5), np.linspace(-3e-3, 3e-3, 7), np.linspace(-2e-3, 0.0, 3))
+    rail = rail.with_boundaries({"rail_face": lambda x: np.isclose(x[2], 0.0)})
+    master = build_meshed_master(rail, FLAT, dof_offset=100)
+    face = np.unique(rail.facets[:, rail.boundaries["rail_face"]])
+    assert np.array_equal(master.dofs, Basis(rail, ElementVector(ElementHex1())).nodal_dofs[:, face].T + 100)
