@@ -100,7 +100,7 @@ def deformation_gradient(geometry: HexGeometry, u_nodes: np.ndarray, elements=sl
     rows = geometry.grad_rows[elements]
     n = rows.shape[0]
     # grad u = sum_a u_a (x) M_a: one (3 x 8) @ (8 x 3Q) product per element (1.4x faster
-    # than one (3 x 8) @ (8 x 3) per point, 5x faster than the einsum)
+    # than one (3 x 8) @ (8 x 3) per point, 3.5x faster than the einsum)
     grad_u = (np.swapaxes(ue, 1, 2) @ rows).reshape(n, 3, -1, 3).transpose(0, 2, 1, 3)
     return grad_u + np.eye(3)
 
