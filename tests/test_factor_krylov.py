@@ -115,3 +115,62 @@ def test_a_tangent_start_uses_the_kept_factor_of_its_state_but_its_own_factor_se
     # ... and that factor is kept under no state: the next tangent of that state factorises
     solver.solve(_near(A, seed=3), b, rtol=1e-9, discrete_state=(b"\x01\x01",))
     assert (solver.factorizations, solver.krylov_solves) == (3, 1)
+
+
+def test_state_changes_counts_the_slaves_whose_state_differs():
+    from shoefem.fe.solve.linear import state_changes
+
+    assert state_changes((b"\x00\x01\x02", None), (b"\x00\x02\x00", None)) == 2
+    assert state_changes((b"\x01",), (b"\x01",)) == 0
+    assert state_changes((b"\x01", b"\x00\x00"), (b"\x00", b"\x00\x01")) == 2     # summed over terms
+    assert state_changes((b"\x01",), (b"\x01\x00",)) is None                    # another shape
+    assert state_changes((b"\x01",), (None,)) is None
+    assert state_changes((b"\x01",), (b"\x01", None)) is None
+    assert state_changes(None, (b"\x01",)) is None
+
+
+@needs_pardiso
+def test_the_krylov_budget_is_half_a_factorisation_from_pardisos_own_counts():
+    from shoefem.fe.solve.pardiso import FACTOR_KRYLOV_ITERATIONS, FLOPS_PER_SUBSTITUTION_ENTRY, PardisoSolver
+
+    A = _laplacian(200)
+    solver = PardisoSolver()
+    assert solver.krylov_budget == FACTOR_KRYLOV_ITERATIONS          # nothing analysed yet
+    solver.solve(A, np.ones(A.shape[0]), discrete_state=(b"\x00",))
+    pardiso = solver._pardiso
+    assert pardiso.factor_entries >= 2 * 200 - 1               # PARDISO's count of the factor
+    assert pardiso.factor_flops is None                         # under a MFlop (PARDISO's unit)
+    assert solver.krylov_budget == FACTOR_KRYLOV_ITERATIONS     # a cheap factorisation: the floor
+    pardiso.factor_flops = 5.0 * FLOPS_PER_SUBSTITUTION_ENTRY * pardiso.factor_entries
+    assert pardiso.factorization_cost == pytest.approx(5.0)
+    assert solver.krylov_budget == FACTOR_KRYLOV_ITERATIONS     # 5 substitutions: the floor still
+    pardiso.factor_flops = 41.0 * FLOPS_PER_SUBSTITUTION_ENTRY * pardiso.factor_entries
+    assert solver.krylov_budget == 20                                # a costly one: half of 41
+
+
+@needs_pardiso
+def test_few_changed_slaves_are_solved_on_the_kept_factor_when_a_factorisation_is_costly():
+    from shoefem.fe.solve.linear import StartState
+    from shoefem.fe.solve.pardiso import CHANGED_STATE_ITERATIONS, FLOPS_PER_SUBSTITUTION_ENTRY, PardisoSolver
+
+    A = _laplacian(200)
+    b = np.random.default_rng(7).standard_normal(A.shape[0])
+    state = (bytes(40),)
+
+    def changed(count):
+        return (bytes([1] * count + [0] * (40 - count)),)
+
+    solver = PardisoSolver()
+    solver.solve(A, b, discrete_state=state)
+    pardiso = solver._pardiso
+    pardiso.factor_flops = 41.0 * FLOPS_PER_SUBSTITUTION_ENTRY * pardiso.factor_entries   # budget 20
+    few = 20 - CHANGED_STATE_ITERATIONS
+    B = _near(A, seed=1)
+    x = solver.solve(B, b, rtol=1e-9, discrete_state=changed(few))          # fits the budget: CG
+    assert (solver.factorizations, solver.krylov_solves) == (1, 1)
+    assert np.linalg.norm(B @ x - b) <= 1e-9 * np.linalg.norm(b)
+    solver.solve(_near(A, seed=2), b, discrete_state=changed(few + 1))      # one more: factorised
+    assert (solver.factorizations, solver.krylov_solves) == (2, 1)
+    pardiso.factor_flops = 41.0 * FLOPS_PER_SUBSTITUTION_ENTRY * pardiso.factor_entries
+    solver.solve(_near(A, seed=3), b, discrete_state=StartState(changed(few)))   # a start: factorised
+    assert (solver.factorizations, solver.krylov_solves) == (3, 1)

@@ -64,6 +64,23 @@ class StartState(NamedTuple):
     state: object
 
 
+def state_changes(a, b) -> int | None:
+    """How many slaves are in another discrete state in ``a`` than in ``b``, two
+    signatures of the same system (``MechanicalSystem.signature``: a tuple of the terms'
+    states, each None or one byte per slave, as the contact term's); None where they
+    cannot be compared (another shape, another kind of state)."""
+    if not (isinstance(a, tuple) and isinstance(b, tuple)) or len(a) != len(b):
+        return None
+    changed = 0
+    for mine, theirs in zip(a, b):
+        if mine is None and theirs is None:
+            continue
+        if not (isinstance(mine, bytes) and isinstance(theirs, bytes)) or len(mine) != len(theirs):
+            return None
+        changed += int(np.count_nonzero(np.frombuffer(mine, np.uint8) != np.frombuffer(theirs, np.uint8)))
+    return changed
+
+
 class IndefiniteTangentError(LinearSolveError):
     """A tangent that should be positive definite is not (``PardisoSolver`` with
     ``indefinite="fail"``): the load stepping cuts the increment back."""

@@ -15,7 +15,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from shoefem.fe.solve.linear import IndefiniteTangentError, LinearSolveError, StartState, _locate_mkl
+from shoefem.fe.solve.linear import IndefiniteTangentError, LinearSolveError, StartState, _locate_mkl, state_changes
 from shoefem.fe.solve.pattern import same_pattern
 
 LOG = logging.getLogger(__name__)
@@ -36,6 +36,16 @@ INDEFINITE_FAILURES = 2
 #: were no faster; minimum degree (2 = 0) needed 2.6x the flops; the single-precision
 #: factor (28 = 1) broke down (NaN) on the nearly incompressible tangent, scaled or not.
 _PARDISO_INPUTS = {1: 1, 2: 2, 8: 0, 10: 8, 11: 0, 12: 0, 13: 0, 21: 1, 24: 0, 25: 0, 27: 0, 28: 0, 35: 0}
+
+#: the flops of a factorisation per flop-equivalent of a substitution, as PARDISO's own
+#: counts (iparm 18, 19) relate to the measured times: 4 flops per factor entry in a
+#: substitution (forward and back), memory-bound, against the factorisation's dense blocks
+#: at about 12 times the rate. Measured on the roller's whole model (one factorisation
+#: and substitution timed in turn, benchmarks/RESULTS.md): a factorisation took 26
+#: substitutions at the fine preset (79.7 GFlop, 67.8 M entries: 24 estimated) and 50 at
+#: the study preset (1,187 GFlop, 504 M: 49); 15 at the coarse one (1.1 GFlop, 3.1 M: 8,
+#: a small substitution being mostly the call itself).
+FLOPS_PER_SUBSTITUTION_ENTRY = 48.0
 
 
 class _Pardiso:
@@ -82,6 +92,7 @@ class _Pardiso:
         self._ia = self._ja = self._take = self._data = None
         self._dropped = None              # positions of the decoupled DOFs' stored zeros (not analysed)
         self.analyses = self.factorizations = 0
+        self.factor_entries = self.factor_flops = None   # PARDISO's counts of the last analysis
         if indefinite not in ("switch", "fail"):
             raise ValueError(f"indefinite must be 'switch' or 'fail', got {indefinite!r}")
         self.indefinite = indefinite
@@ -90,6 +101,15 @@ class _Pardiso:
     @property
     def mtype(self) -> int:
         return int(self._binding.mtype)
+
+    @property
+    def factorization_cost(self) -> float | None:
+        """A factorisation's time in substitutions, estimated from PARDISO's counts of the
+        analysis (``FLOPS_PER_SUBSTITUTION_ENTRY``); None before an analysis. The counts
+        depend on the pattern only, so the estimate does not vary with the machine's load."""
+        if not self.factor_entries or not self.factor_flops:
+            return None
+        return self.factor_flops / (FLOPS_PER_SUBSTITUTION_ENTRY * self.factor_entries)
 
     def _call(self, phase: int, rhs: np.ndarray) -> np.ndarray:
         import ctypes
@@ -149,8 +169,15 @@ class _Pardiso:
         self._ia = np.concatenate([[1], 1 + np.cumsum(counts)]).astype(np.int32)
         self._ja = (A.indices[take] + 1).astype(np.int32)
         self._data = np.ascontiguousarray(A.data[take], dtype=np.float64)
+        # iparm(18), (19) < 0: the analysis reports the factor's entries and its MFlop (the
+        # counts overwrite these inputs, so they are set before every analysis)
+        self._binding.set_iparm(18, -1)
+        self._binding.set_iparm(19, -1)
         self._call(11, np.zeros(A.shape[0]))
         self.analyses += 1
+        entries, mflop = int(self._binding.iparm[17]), int(self._binding.iparm[18])
+        self.factor_entries = entries if entries > 0 else None
+        self.factor_flops = 1e6 * mflop if mflop > 0 else None
 
     def _same_pattern(self, A: sp.csr_matrix) -> bool:
         """Whether ``A`` may reuse the analysis: the same pattern, and zero wherever the
@@ -211,11 +238,17 @@ class _PardisoError(Exception):
 #: exact solves (docs/fe.md, "Linear solvers")
 FACTOR_KRYLOV_RTOL = 1e-4
 
-#: iterations a Krylov solve preconditioned by an earlier factor may take before the solver
-#: factorises instead: a fixed count (the same inputs give the same path, whatever the
-#: machine's load), about half a factorisation's time in substitutions at the coarse and
-#: fine presets (a tenth at the study preset); solves of the same contact state took 2-6
+#: the fewest iterations a Krylov solve preconditioned by an earlier factor may take before
+#: the solver factorises instead; the budget is half a factorisation's time in substitutions
+#: where that is more (``PardisoSolver.krylov_budget``: 12 at the fine preset's whole
+#: model, 24 at the study preset's). Both come from counts, not clocks: the same inputs
+#: give the same path whatever the machine's load. Solves of the same contact state took 2-6
 FACTOR_KRYLOV_ITERATIONS = 8
+
+#: CG on the kept factor of another contact state took about this many iterations plus one
+#: per slave whose state changed (fine roller, rail inclined 1 deg: 6-13 iterations for 2-6
+#: changed slaves); it is tried when that fits the budget (docs/fe.md, "Linear solvers")
+CHANGED_STATE_ITERATIONS = 8
 
 
 class PardisoSolver:
@@ -227,9 +260,12 @@ class PardisoSolver:
     (the contact's open/stick/slip set, passed by the engine) is first solved by CG
     preconditioned by the kept factor (:mod:`shoefem.fe.solve.factor_krylov`), to
     the caller's ``rtol`` but at most ``FACTOR_KRYLOV_RTOL``, within
-    ``FACTOR_KRYLOV_ITERATIONS`` iterations; only when that fails is it factorised. A
+    :attr:`krylov_budget` iterations; only when that fails is it factorised. So is a matrix
+    of a state in which few slaves changed, when ``CHANGED_STATE_ITERATIONS`` plus their
+    number fits the budget (:func:`~shoefem.fe.solve.linear.state_changes`): where a
+    factorisation costs many substitutions (the study preset). A
     :class:`~shoefem.fe.solve.linear.StartState` (the tangent start's) is compared by its
-    state, but the factor made for it is kept under no state.
+    state only, and the factor made for it is kept under no state.
     The same matrix passed again is solved the same way as the first time.
 
     ``indefinite="fail"`` (the roller's frictionless contact): a tangent that is not
@@ -260,8 +296,9 @@ class PardisoSolver:
         start = time.perf_counter()
         try:
             x = None
-            if matrix is not self._factored and self._may_precondition(matrix, discrete_state):
-                x = self._precondition(matrix, rhs, rtol)
+            budget = 0 if matrix is self._factored else self._krylov_budget_for(matrix, discrete_state)
+            if budget:
+                x = self._precondition(matrix, rhs, rtol, budget)
             if x is None:
                 if matrix is not self._factored:
                     self._factorize(matrix, discrete_state)
@@ -272,15 +309,33 @@ class PardisoSolver:
             raise LinearSolveError("PARDISO returned a non-finite solution (singular tangent?)")
         return x
 
-    def _may_precondition(self, matrix, discrete_state) -> bool:
+    @property
+    def krylov_budget(self) -> int:
+        """Iterations of CG on the kept factor before it factorises instead: half a
+        factorisation's time in substitutions (``_Pardiso.factorization_cost``), at least
+        ``FACTOR_KRYLOV_ITERATIONS``."""
+        cost = self._pardiso.factorization_cost
+        return FACTOR_KRYLOV_ITERATIONS if cost is None else max(FACTOR_KRYLOV_ITERATIONS, int(cost // 2))
+
+    def _krylov_budget_for(self, matrix, discrete_state) -> int:
+        """The CG budget on the kept factor for ``matrix``, or 0: factorise it."""
         # not the frictional LU: GMRES on it with the kept factor made an increment of the
         # steel-rail sector at mu 0.6 fail without cycle breaking (its stick/slip flip-flop)
         # where the exact solves did not (tests/test_contact_cycles.py)
         if not self.reuse or self._factored is None or not self._pardiso.symmetric:
-            return False
-        if isinstance(discrete_state, StartState):
+            return 0
+        budget = self.krylov_budget
+        start = isinstance(discrete_state, StartState)
+        if start:
             discrete_state = discrete_state.state
-        return matrix is self._krylov or (discrete_state is not None and discrete_state == self._state)
+        if matrix is self._krylov or (discrete_state is not None and discrete_state == self._state):
+            return budget
+        # another state: a start never (its error stays in the newly pressed nodes and the
+        # three-field pressures, docs/fe.md), a Newton step where few slaves changed
+        if start or discrete_state is None or self._state is None:
+            return 0
+        changed = state_changes(discrete_state, self._state)
+        return budget if changed is not None and CHANGED_STATE_ITERATIONS + changed <= budget else 0
 
     def _factorize(self, matrix, discrete_state):
         self._factored = self._krylov = None
@@ -293,14 +348,15 @@ class PardisoSolver:
     def _substitute(self, rhs):
         return self._pardiso.solve(rhs)
 
-    def _precondition(self, matrix, rhs, rtol):
-        """x by the kept factor's Krylov method, or None (then factorise)."""
+    def _precondition(self, matrix, rhs, rtol, budget):
+        """x by the kept factor's Krylov method within ``budget`` iterations, or None
+        (then factorise)."""
         from shoefem.fe.solve.factor_krylov import factor_cg, factor_gmres
 
         method = factor_cg if self._pardiso.symmetric else factor_gmres
         x, count = method(matrix, np.asarray(rhs, dtype=np.float64), self._pardiso.solve,
                           rtol=max(FACTOR_KRYLOV_RTOL if rtol is None else min(rtol, FACTOR_KRYLOV_RTOL), 1e-12),
-                          budget=FACTOR_KRYLOV_ITERATIONS)
+                          budget=budget)
         self.krylov_iterations += count
         if x is None:
             self.krylov_failures += 1
