@@ -66,7 +66,9 @@ def run_one(resolution: str, symmetry: str, shape: str, force_n: float, tree: Pa
     argv = command(resolution, symmetry, shape, force_n, out)
     before = machine_record()
     started = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
-    env = None if tree is None else dict(os.environ, PYTHONPATH=str(tree))
+    # this checkout's code too, not whichever shoefem is installed (an editable install of
+    # another checkout would be timed instead)
+    env = dict(os.environ, PYTHONPATH=str(tree or ROOT))
     done = subprocess.run(["/usr/bin/time", "-v", *argv], capture_output=True, text=True, cwd=folder, env=env)
     after = machine_record()
     try:
