@@ -246,8 +246,9 @@ FACTOR_KRYLOV_RTOL = 1e-4
 FACTOR_KRYLOV_ITERATIONS = 8
 
 #: CG on the kept factor of another contact state took about this many iterations plus one
-#: per slave whose state changed (fine roller, rail inclined 1 deg: 6-13 iterations for 2-6
-#: changed slaves); it is tried when that fits the budget (docs/fe.md, "Linear solvers")
+#: per slave whose state changed (fine roller, rail inclined 1 deg: 3-13 iterations for 2-4
+#: changed slaves, over 13 once in five tries with 4 and in all three with 6); it is tried
+#: when that fits the budget (docs/fe.md, "Linear solvers")
 CHANGED_STATE_ITERATIONS = 8
 
 
