@@ -70,8 +70,8 @@ def build_hex_geometry(mesh) -> HexGeometry:
 
 
 def _cofactors(F):
-    """The cofactors cof_ij of (..., 3, 3) arrays as nine contiguous (...) planes, and the
-    nine components of F likewise: (cof (9, ...), f (9, ...)), row-major ij."""
+    """det F and the cofactors cof_ij of (..., 3, 3) arrays, these as nine contiguous (...)
+    planes: (J (...), cof (9, ...)), row-major ij."""
     shape = F.shape[:-2]
     f = np.moveaxis(F.reshape(-1, 9), -1, 0).copy()     # (9, n): strided components cost 2x
     f00, f01, f02, f10, f11, f12, f20, f21, f22 = f
@@ -81,13 +81,13 @@ def _cofactors(F):
                                       (f01, f12, f02, f11), (f02, f10, f00, f12), (f00, f11, f01, f10))):
         np.multiply(a, b, out=cof[k])
         cof[k] -= c * d
-    return cof.reshape((9,) + shape), f.reshape((9,) + shape)
+    J = f00 * cof[0] + f01 * cof[1] + f02 * cof[2]
+    return J.reshape(shape), cof.reshape((9,) + shape)
 
 
 def _det_and_inverse(F):
     """det F and F^-1 of (..., 3, 3) arrays from cofactors."""
-    cof, f = _cofactors(F)
-    J = f[0] * cof[0] + f[1] * cof[1] + f[2] * cof[2]
+    J, cof = _cofactors(F)
     with np.errstate(divide="ignore", invalid="ignore"):
         cof /= J
     # F^-1 = cof^T / J

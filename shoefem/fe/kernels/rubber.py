@@ -238,8 +238,7 @@ def dilatation_rate(geometry: HexGeometry, u_nodes: np.ndarray, du_nodes: np.nda
     n = rows.shape[0]
     grads = (np.swapaxes(both, 1, 2) @ rows).reshape(n, 6, -1, 3).transpose(0, 2, 1, 3)   # (E, Q, 6, 3)
     F = grads[:, :, :3] + np.eye(3)
-    cof, f = _cofactors(F)
-    J = f[0] * cof[0] + f[1] * cof[1] + f[2] * cof[2]
+    J, cof = _cofactors(F)
     rate = np.einsum("keq,keq->eq", cof, np.moveaxis(grads[:, :, 3:].reshape(n, -1, 9), -1, 0))
     volume = w.sum(axis=1)
     return np.einsum("eq,eq->e", w, J) / volume, np.einsum("eq,eq->e", w, rate) / volume

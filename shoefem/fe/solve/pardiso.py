@@ -243,6 +243,7 @@ FACTOR_KRYLOV_RTOL = 1e-4
 #: where that is more (``PardisoSolver.krylov_budget``: 12 at the fine preset's whole
 #: model, 24 at the study preset's). Both come from counts, not clocks: the same inputs
 #: give the same path whatever the machine's load. Solves of the same contact state took 2-6
+#: iterations on the coarse and fine roller
 FACTOR_KRYLOV_ITERATIONS = 8
 
 #: CG on the kept factor of another contact state took about this many iterations plus one
